@@ -1,0 +1,1 @@
+"""rtverify: verifier for robust force control of an RT robot."""
