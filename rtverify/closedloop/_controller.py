@@ -1,0 +1,126 @@
+"""SISO LTI force controllers acting on the normal force error (SPEC §3–4)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rtverify._validate import check_positive
+
+__all__ = ["ForceController", "pd_controller"]
+
+
+@dataclass(frozen=True)
+class ForceController:
+    """Per-axis (SISO) force controller v = K(s) e_F, in state-space form.
+
+        ż = A z + B e_F,    v = C z + D e_F + D_dot ė_F
+
+    ``D_dot`` is non-zero only for the ideal PD (δ = ∞), whose derivative is taken from the
+    exact time derivative of the measured force error; every proper controller has D_dot = 0.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Controller dynamics (1/s). n may be 0.
+    B : array_like, shape (n, 1) or (n,)
+    C : array_like, shape (1, n) or (n,)
+    D : float
+        Feedthrough (1/s² per N of error, in the units of the design loop ë = −v).
+    D_dot : float
+        Gain on ė_F (1/s per N/s), default 0.
+    name : str
+        Label (e.g. ``"pd"``, ``"hinf"``).
+
+    Notes
+    -----
+    The error enters as e_F (N); v is an acceleration-like signal (N/s²) that the hybrid
+    scheme scales by −K_e⁻¹ in the normal direction. Per the paper the same controller runs
+    on both task axes, but only the normal one is used, so the reported paper *dimension*
+    is 2 × the order here.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: float = 0.0
+    D_dot: float = 0.0
+    name: str = "lti"
+
+    def __post_init__(self) -> None:
+        A = np.atleast_2d(np.asarray(self.A, dtype=float)) if np.size(self.A) else np.zeros((0, 0))
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise ValueError(f"`A` must be square, got shape {A.shape}")
+        B = np.asarray(self.B, dtype=float).reshape(-1)
+        C = np.asarray(self.C, dtype=float).reshape(-1)
+        if B.shape != (n,):
+            raise ValueError(f"`B` must have {n} entries (one input), got shape {np.shape(self.B)}")
+        if C.shape != (n,):
+            raise ValueError(f"`C` must have {n} entries (one output), got shape {np.shape(self.C)}")
+        D = float(np.asarray(self.D, dtype=float).reshape(-1)[0]) if np.size(self.D) == 1 else None
+        if D is None:
+            raise ValueError(f"`D` must be a scalar (SISO controller), got shape {np.shape(self.D)}")
+        for name, arr in (("A", A), ("B", B), ("C", C), ("D", D), ("D_dot", self.D_dot)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"`{name}` must contain only finite values")
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+        object.__setattr__(self, "C", C)
+        object.__setattr__(self, "D", D)
+        object.__setattr__(self, "D_dot", float(self.D_dot))
+
+    @property
+    def order(self) -> int:
+        """Number of controller states per axis."""
+        return self.A.shape[0]
+
+    @classmethod
+    def from_statespace(cls, sys, name: str = "lti") -> "ForceController":
+        """Wrap a SISO ``control.StateSpace`` (input e_F in N, output v)."""
+        try:
+            A, B, C, D = (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D))
+        except AttributeError as exc:
+            raise TypeError("`sys` must be a control.StateSpace (with A, B, C, D)") from exc
+        if B.ndim == 2 and B.shape[1] != 1 or C.ndim == 2 and C.shape[0] != 1:
+            raise ValueError("`sys` must be SISO (one input e_F, one output v)")
+        if getattr(sys, "dt", 0) not in (0, None):
+            raise ValueError("`sys` must be a continuous-time system (dt = 0)")
+        return cls(A=A, B=B, C=C, D=D.reshape(-1)[0] if D.size else 0.0, name=name)
+
+    def frequency_response(self, omega_rad_s) -> np.ndarray:
+        """K(jω) as a complex array (ideal derivative term included)."""
+        w = np.atleast_1d(np.asarray(omega_rad_s, float))
+        s = 1j * w
+        out = self.D + self.D_dot * s
+        if self.order:
+            I = np.eye(self.order)
+            out = out + np.array([self.C @ np.linalg.solve(si * I - self.A, self.B) for si in s])
+        return out
+
+
+def pd_controller(omega0_rad_s: float, delta_rad_s: float = math.inf) -> ForceController:
+    """PD force controller k_p + k_d δ s/(s + δ) with k_p = ω0², k_d = 2 ω0 (paper eq. 10).
+
+    Parameters
+    ----------
+    omega0_rad_s : float
+        Design frequency ω0 (rad/s), > 0.
+    delta_rad_s : float
+        Pole δ of the tame differentiator (rad/s), > 0; ``math.inf`` gives the ideal PD
+        k_p + k_d s (derivative of the exact force-error rate).
+
+    Returns
+    -------
+    ForceController
+        Order 1 (tame, realised as ż = −δ z + δ e, v = (k_p + k_d δ) e − k_d δ z) or 0 (ideal).
+    """
+    w0 = check_positive("omega0_rad_s", omega0_rad_s)
+    delta = check_positive("delta_rad_s", delta_rad_s, allow_inf=True)
+    kp, kd = w0**2, 2.0 * w0
+    if math.isinf(delta):
+        return ForceController(A=np.zeros((0, 0)), B=np.zeros(0), C=np.zeros(0), D=kp,
+                               D_dot=kd, name="pd")
+    return ForceController(A=[[-delta]], B=[delta], C=[-kd * delta], D=kp + kd * delta, name="pd")

@@ -1,0 +1,350 @@
+"""Batched fixed-step simulation of the hybrid closed loop and the RMS metrics of SPEC §5."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from rtverify._validate import check_positive
+from rtverify.closedloop import ForceController, loop_signals
+from rtverify.model import StudyParams, inverse_kinematics
+from rtverify.simulate._integrator import HermiteStepper
+
+__all__ = ["Scenario", "SimulationOptions", "SimulationResult", "simulate", "initial_state"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run: a force controller and a drive time constant.
+
+    Parameters
+    ----------
+    controller : ForceController
+        The SISO force controller v = K(s) e_F.
+    tau_m_s : float or None
+        Drive time constant τ_m (s), > 0 (evaluation model); ``None`` simulates the design
+        model (no drive lag, f = τ).
+    label : str
+        Free text carried into the result.
+    """
+
+    controller: ForceController
+    tau_m_s: float | None = 1.0 / 400.0
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.controller, ForceController):
+            raise TypeError("`controller` must be a ForceController, got "
+                            f"{type(self.controller).__name__}")
+        if self.tau_m_s is not None:
+            check_positive("tau_m_s", self.tau_m_s)
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Options of ``simulate`` (SI units).
+
+    Parameters
+    ----------
+    t_end_s : float
+        Simulated time (s), default 2.
+    dt_s : float
+        Nominal fixed step (s); the step actually used is t_end / ceil(t_end / dt).
+        Default 1e-4.
+    t_metric_start_s : float
+        Start of the RMS window (s); the window is [t_metric_start, t_end]. Default 1.
+    max_position_error_m : float
+        A tangential position error beyond this marks the run diverged (unstable). 0.05.
+    max_force_error_N : float
+        A normal force error beyond this marks the run diverged. Default 1e4.
+    record_stride : int or None
+        Record the error signals every ``record_stride`` steps (None: no recording).
+    """
+
+    t_end_s: float = 2.0
+    dt_s: float = 1.0e-4
+    t_metric_start_s: float = 1.0
+    max_position_error_m: float = 0.05
+    max_force_error_N: float = 1.0e4
+    record_stride: int | None = None
+
+    def __post_init__(self) -> None:
+        check_positive("t_end_s", self.t_end_s)
+        check_positive("dt_s", self.dt_s)
+        check_positive("max_position_error_m", self.max_position_error_m)
+        check_positive("max_force_error_N", self.max_force_error_N)
+        if not 0 <= self.t_metric_start_s < self.t_end_s:
+            raise ValueError(f"`t_metric_start_s` must be in [0, t_end_s={self.t_end_s}), "
+                             f"got {self.t_metric_start_s!r}")
+        if self.dt_s > self.t_end_s:
+            raise ValueError(f"`dt_s` must be <= t_end_s={self.t_end_s}, got {self.dt_s!r}")
+        if self.record_stride is not None and (not isinstance(self.record_stride, int)
+                                               or self.record_stride < 1):
+            raise ValueError(f"`record_stride` must be a positive int or None, "
+                             f"got {self.record_stride!r}")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Per-scenario outcome of a batch (arrays of shape (N,)).
+
+    Attributes
+    ----------
+    scenarios : tuple of Scenario
+    status : ndarray of str
+        ``"stable"`` or ``"unstable"`` (diverged: non-finite state or an error beyond the
+        thresholds of ``SimulationOptions``).
+    diverged_at_s : ndarray
+        Time of divergence (s), NaN if none.
+    contact_lost : ndarray of bool
+        Whether the penetration was ever ≤ 0 (contact lost at least once).
+    rms_position_m, rms_force_N, rms_position_euclid_m : ndarray
+        RMS over [t_metric_start, t_end] of the tangential position error, the normal force
+        error and the Euclidean position error |x_d − x|; NaN for unstable runs.
+    max_position_m, max_force_N : ndarray
+        Max |error| over the same window; NaN for unstable runs.
+    wall_s : float
+        Wall-clock time of the whole batch (s).
+    trajectories : dict or None
+        With ``record_stride``: ``t_s`` (n,), ``e_tangential_m``, ``e_force_N`` (n, N),
+        ``x_m`` (n, N, 2).
+    """
+
+    scenarios: tuple
+    status: np.ndarray
+    diverged_at_s: np.ndarray
+    contact_lost: np.ndarray
+    rms_position_m: np.ndarray
+    rms_force_N: np.ndarray
+    rms_position_euclid_m: np.ndarray
+    max_position_m: np.ndarray
+    max_force_N: np.ndarray
+    dt_s: float
+    wall_s: float
+    trajectories: dict | None = field(default=None, repr=False)
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Boolean array: the run did not diverge."""
+        return self.status == "stable"
+
+    def row(self, i: int) -> dict:
+        """Scenario ``i`` as a plain dict (JSON-ready floats, None for missing values)."""
+        def f(x):
+            x = float(x)
+            return None if math.isnan(x) else x
+        return {
+            "label": self.scenarios[i].label,
+            "stable": bool(self.stable[i]),
+            "status": str(self.status[i]),
+            "diverged_at_s": f(self.diverged_at_s[i]),
+            "contact_lost": bool(self.contact_lost[i]),
+            "rms_position_m": f(self.rms_position_m[i]),
+            "rms_force_N": f(self.rms_force_N[i]),
+            "rms_position_euclid_m": f(self.rms_position_euclid_m[i]),
+            "max_position_m": f(self.max_position_m[i]),
+            "max_force_N": f(self.max_force_N[i]),
+        }
+
+
+def initial_state(params: StudyParams) -> tuple[np.ndarray, np.ndarray]:
+    """Initial joint state on the desired trajectory (SPEC §5).
+
+    The end effector starts at ψ_d(0) with the penetration that gives the desired force
+    (radius R_d − F_n/K_e) and the desired velocity ẋ_d(0).
+
+    Returns
+    -------
+    q0, qd0 : ndarray, shape (2,)
+    """
+    env, task = params.environment, params.task
+    psi0 = task.phase0_rad
+    Rd = params.desired_radius_m
+    nrm = np.array([math.cos(psi0), math.sin(psi0)])
+    x0 = np.asarray(env.center_m) + (Rd - task.force_N / env.stiffness_N_per_m) * nrm
+    xd0 = Rd * task.angular_rate_rad_s * np.array([-nrm[1], nrm[0]])
+    q0 = inverse_kinematics(x0)
+    r, phi = q0
+    Jinv = np.array([[math.cos(phi), math.sin(phi)], [-math.sin(phi) / r, math.cos(phi) / r]])
+    return q0, Jinv @ xd0
+
+
+def _pad_controllers(ctrls: Sequence[ForceController]):
+    n = max(c.order for c in ctrls)
+    N = len(ctrls)
+    A = np.zeros((N, n, n)); B = np.zeros((N, n)); C = np.zeros((N, n))
+    D = np.array([c.D for c in ctrls]); Dd = np.array([c.D_dot for c in ctrls])
+    for i, c in enumerate(ctrls):
+        k = c.order
+        A[i, :k, :k] = c.A; B[i, :k] = c.B; C[i, :k] = c.C
+    return A, B, C, D, Dd
+
+
+def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
+             options: SimulationOptions | None = None) -> SimulationResult:
+    """Simulate a batch of scenarios of the hybrid closed loop at once.
+
+    The mechanical state (q, q̇) and the drive forces f are integrated with the classical
+    fixed-step Runge–Kutta method of order 4; the LTI force-controller states are stepped
+    exactly (matrix exponential) with a cubic-Hermite model of the force-error input, built
+    from the exact force-error rate at the stage points (see ``_integrator``). Each
+    scenario is frozen at its last finite state when it diverges, so it cannot affect others.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        At least one.
+    params : StudyParams, optional
+        Robot, environment, task and trajectory gains (paper defaults).
+    options : SimulationOptions, optional
+
+    Returns
+    -------
+    SimulationResult
+    """
+    scenarios = tuple(scenarios)
+    if not scenarios:
+        raise ValueError("`scenarios` must contain at least one Scenario")
+    for i, s in enumerate(scenarios):
+        if not isinstance(s, Scenario):
+            raise TypeError(f"`scenarios[{i}]` must be a Scenario, got {type(s).__name__}")
+    params = StudyParams() if params is None else params
+    if not isinstance(params, StudyParams):
+        raise TypeError(f"`params` must be a StudyParams, got {type(params).__name__}")
+    opt = SimulationOptions() if options is None else options
+    wall0 = time.perf_counter()
+
+    N = len(scenarios)
+    n_steps = int(math.ceil(opt.t_end_s / opt.dt_s - 1e-9))
+    h = opt.t_end_s / n_steps
+    n_metric0 = int(math.ceil(opt.t_metric_start_s / h - 1e-9))
+
+    A, B, C, D, Dd = _pad_controllers([s.controller for s in scenarios])
+    full = HermiteStepper.build(A, B, h)
+    half = HermiteStepper.build(A, B, h / 2)
+    has_lag = np.array([s.tau_m_s is not None for s in scenarios])
+    inv_tau = np.array([0.0 if s.tau_m_s is None else 1.0 / s.tau_m_s for s in scenarios])
+    lag2 = has_lag[:, None]
+    rob = params.robot
+
+    def derivative(sig, v, y):
+        q, qd, f = y[:, 0:2], y[:, 2:4], y[:, 4:6]
+        tau = sig.tau0 + sig.b * v[:, None]
+        f_eff = np.where(lag2, f, tau)
+        r, phi = q[:, 0], q[:, 1]
+        rd, phid = qd[:, 0], qd[:, 1]
+        c, s = np.cos(phi), np.sin(phi)
+        Fe1, Fe2 = sig.F_e_N[:, 0], sig.F_e_N[:, 1]
+        hc = rob.theta1_kg * r - rob.theta2_kg_m
+        h22 = rob.theta1_kg * r * r - 2.0 * rob.theta2_kg_m * r + rob.theta3_kg_m2
+        rdd = (f_eff[:, 0] + c * Fe1 + s * Fe2 + hc * phid * phid) / rob.theta1_kg
+        phidd = (f_eff[:, 1] + r * (c * Fe2 - s * Fe1) - 2.0 * hc * rd * phid) / h22
+        fdot = (tau - f) * inv_tau[:, None]
+        return np.concatenate([qd, rdd[:, None], phidd[:, None], fdot], axis=1)
+
+    def signals(t, y):
+        return loop_signals(t, y[:, 0:2], y[:, 2:4], params)
+
+    def output(z, sig):
+        return np.einsum("bi,bi->b", C, z) + D * sig.e_force_N + Dd * sig.e_force_rate_N_s
+
+    q0, qd0 = initial_state(params)
+    y = np.zeros((N, 6))
+    y[:, 0:2] = q0
+    y[:, 2:4] = qd0
+    z = np.zeros((N, A.shape[1]))
+    sig = signals(0.0, y)
+    y[:, 4:6] = sig.tau0 + sig.b * output(z, sig)[:, None]   # drives at their steady value
+
+    alive = np.ones(N, bool)
+    diverged_at = np.full(N, np.nan)
+    contact_lost = sig.penetration_m <= 0
+    acc = np.zeros((3, N))
+    mx = np.zeros((2, N))
+    rec = None
+    if opt.record_stride:
+        n_rec = n_steps // opt.record_stride + 1
+        rec = {"t_s": np.empty(n_rec), "e_tangential_m": np.empty((n_rec, N)),
+               "e_force_N": np.empty((n_rec, N)), "x_m": np.empty((n_rec, N, 2))}
+
+    def record(k, t, sig, y):
+        if rec is None or k % opt.record_stride:
+            return
+        j = k // opt.record_stride
+        rec["t_s"][j] = t
+        rec["e_tangential_m"][j] = sig.e_tangential_m
+        rec["e_force_N"][j] = sig.e_force_N
+        r, phi = y[:, 0], y[:, 1]
+        rec["x_m"][j] = np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+
+    def accumulate(k, sig):
+        if k < n_metric0:
+            return
+        w = 0.5 if k in (n_metric0, n_steps) else 1.0
+        et, eF = sig.e_tangential_m, sig.e_force_N
+        ep = sig.e_position_m
+        acc[0] += w * et * et
+        acc[1] += w * eF * eF
+        acc[2] += w * (ep[:, 0] ** 2 + ep[:, 1] ** 2)
+        np.maximum(mx[0], np.abs(et), out=mx[0])
+        np.maximum(mx[1], np.abs(eF), out=mx[1])
+
+    record(0, 0.0, sig, y)
+    accumulate(0, sig)
+    with np.errstate(all="ignore"):
+        for k in range(n_steps):
+            t = k * h
+            e1, de1 = sig.e_force_N, sig.e_force_rate_N_s
+            k1 = derivative(sig, output(z, sig), y)
+            Y = y + 0.5 * h * k1
+            s2 = signals(t + 0.5 * h, Y)
+            k2 = derivative(s2, output(half.step(z, e1, de1, s2.e_force_N, s2.e_force_rate_N_s), s2), Y)
+            Y = y + 0.5 * h * k2
+            s3 = signals(t + 0.5 * h, Y)
+            k3 = derivative(s3, output(half.step(z, e1, de1, s3.e_force_N, s3.e_force_rate_N_s), s3), Y)
+            Y = y + h * k3
+            s4 = signals(t + h, Y)
+            k4 = derivative(s4, output(full.step(z, e1, de1, s4.e_force_N, s4.e_force_rate_N_s), s4), Y)
+            y_new = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            s_new = signals(t + h, y_new)
+            z_new = full.step(z, e1, de1, s_new.e_force_N, s_new.e_force_rate_N_s)
+            ok = (np.isfinite(y_new).all(axis=1) & np.isfinite(z_new).all(axis=1)
+                  & (np.abs(s_new.e_tangential_m) <= opt.max_position_error_m)
+                  & (np.abs(s_new.e_force_N) <= opt.max_force_error_N)
+                  & np.isfinite(s_new.e_force_rate_N_s))
+            newly = alive & ~ok
+            if newly.any():
+                diverged_at[newly] = t + h
+                alive &= ok
+                keep = ~alive
+                y_new[keep] = y[keep]
+                z_new[keep] = z[keep]
+                s_new = signals(t + h, y_new)
+            elif not alive.all():
+                keep = ~alive
+                y_new[keep] = y[keep]
+                z_new[keep] = z[keep]
+            y, z, sig = y_new, z_new, s_new
+            contact_lost |= alive & (sig.penetration_m <= 0)
+            record(k + 1, t + h, sig, y)
+            accumulate(k + 1, sig)
+            if not alive.any():
+                break
+
+    window = (n_steps - n_metric0) * h
+    rms = np.sqrt(acc * h / window) if window > 0 else np.full((3, N), np.nan)
+    nan = np.where(alive, 1.0, np.nan)
+    return SimulationResult(
+        scenarios=scenarios,
+        status=np.where(alive, "stable", "unstable"),
+        diverged_at_s=diverged_at,
+        contact_lost=contact_lost,
+        rms_position_m=rms[0] * nan, rms_force_N=rms[1] * nan,
+        rms_position_euclid_m=rms[2] * nan,
+        max_position_m=mx[0] * nan, max_force_N=mx[1] * nan,
+        dt_s=h, wall_s=time.perf_counter() - wall0, trajectories=rec,
+    )
