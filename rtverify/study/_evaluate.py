@@ -1,0 +1,166 @@
+"""Evaluation of one chunk of scenarios: build the controllers, simulate them as one batch.
+
+This module is what runs inside a worker (local process or Dask worker). It imports the
+design package lazily, so the PD sweeps work before / without ``rtverify.design``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from rtverify.closedloop import ForceController, pd_controller
+from rtverify.model import RobotParams, StudyParams
+from rtverify.simulate import Scenario, SimulationOptions, simulate
+
+__all__ = ["Chunk", "ControllerUnavailable", "default_controller_factory", "evaluate_chunk",
+           "RESULT_COLUMNS", "design_available"]
+
+#: Result columns of a row (besides the spec columns), in table order.
+RESULT_COLUMNS = ("status", "stable", "diverged_at_s", "contact_lost", "controller_order",
+                  "rms_position_m", "rms_force_N", "rms_position_euclid_m",
+                  "max_position_m", "max_force_N", "note")
+
+#: Statuses of rows that are final and may be cached.
+CACHEABLE = ("stable", "unstable")
+
+
+class ControllerUnavailable(RuntimeError):
+    """The controller kind cannot be built in this environment (e.g. no design module)."""
+
+
+def design_available() -> bool:
+    """Whether ``rtverify.design.design_controller`` can be imported."""
+    try:
+        from rtverify.design import design_controller  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def default_controller_factory(kind: str, omega0_rad_s: float, options: dict) -> ForceController:
+    """Build a force controller with ``rtverify.design`` (PD-only fallback without it).
+
+    Parameters
+    ----------
+    kind : {"pd", "hinf", "h2"}
+    omega0_rad_s : float
+        Design frequency ω0 (rad/s).
+    options : dict
+        Keyword options of ``design_controller`` (e.g. ``delta_rad_s``, ``m1``, ``m3``).
+
+    Returns
+    -------
+    ForceController
+
+    Raises
+    ------
+    ControllerUnavailable
+        ``kind`` is H∞ / H2 and ``rtverify.design`` is not importable.
+    """
+    try:
+        from rtverify.design import design_controller
+    except ImportError:
+        design_controller = None
+    if design_controller is not None:
+        return design_controller(kind, omega0_rad_s, **options).force_controller
+    if kind == "pd":
+        unknown = set(options) - {"delta_rad_s"}
+        if unknown:
+            raise ValueError(f"unknown PD option(s) {sorted(unknown)}; expected `delta_rad_s`")
+        return pd_controller(omega0_rad_s, float(options.get("delta_rad_s", math.inf)))
+    raise ControllerUnavailable(f"controller {kind!r} needs rtverify.design, which is not "
+                                "available")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Scenarios simulated together in one batch (they share ``batch_group``).
+
+    Attributes
+    ----------
+    keys : tuple of str
+        Cache keys, one per spec.
+    specs : tuple of ScenarioSpec
+    """
+
+    keys: tuple
+    specs: tuple
+
+
+def _nan_row(status: str, note: str) -> dict:
+    row = {c: math.nan for c in RESULT_COLUMNS}
+    row.update(status=status, stable=False, contact_lost=False, controller_order=-1, note=note)
+    return row
+
+
+def evaluate_chunk(chunk: Chunk,
+                   controller_factory: Callable[[str, float, dict], ForceController] | None = None,
+                   ) -> list[dict]:
+    """Simulate a chunk and return one result row per spec (same order).
+
+    Parameters
+    ----------
+    chunk : Chunk
+        All specs must share ``batch_group`` (θ2 and simulation options).
+    controller_factory : callable, optional
+        ``(kind, omega0_rad_s, options) -> ForceController``; default
+        :func:`default_controller_factory`. Must be picklable for process/Dask executors.
+
+    Returns
+    -------
+    list of dict
+        Result columns (``RESULT_COLUMNS``) plus ``key``. Rows whose controller could not be
+        built have status ``"unavailable"`` or ``"design_failed"`` and are never cached.
+    """
+    factory = default_controller_factory if controller_factory is None else controller_factory
+    specs = chunk.specs
+    groups = {s.batch_group for s in specs}
+    if len(groups) != 1:
+        raise ValueError("all specs of a chunk must share theta2 and the simulation options")
+    rows: list[dict | None] = [None] * len(specs)
+    built: dict = {}
+    scenarios, where = [], []
+    for i, s in enumerate(specs):
+        ck = (s.controller, s.omega0_rad_s, s.options)
+        if ck not in built:
+            try:
+                built[ck] = factory(s.controller, s.omega0_rad_s, dict(s.options))
+            except ControllerUnavailable as exc:
+                built[ck] = ("unavailable", str(exc))
+            except Exception as exc:  # a failed design is a result, not a crash of the sweep
+                built[ck] = ("design_failed", f"{type(exc).__name__}: {exc}")
+        ctrl = built[ck]
+        if isinstance(ctrl, tuple):
+            rows[i] = _nan_row(*ctrl)
+            continue
+        scenarios.append(Scenario(ctrl, s.tau_m_s, s.label))
+        where.append(i)
+    if scenarios:
+        s0 = specs[where[0]]
+        params = StudyParams(robot=RobotParams(theta2_kg_m=s0.theta2_kg_m))
+        opt = SimulationOptions(t_end_s=s0.t_end_s, dt_s=s0.dt_s,
+                                t_metric_start_s=s0.t_metric_start_s)
+        res = simulate(scenarios, params, opt)
+        for j, i in enumerate(where):
+            rows[i] = {
+                "status": str(res.status[j]), "stable": bool(res.stable[j]),
+                "diverged_at_s": float(res.diverged_at_s[j]),
+                "contact_lost": bool(res.contact_lost[j]),
+                "controller_order": int(scenarios[j].controller.order),
+                "rms_position_m": float(res.rms_position_m[j]),
+                "rms_force_N": float(res.rms_force_N[j]),
+                "rms_position_euclid_m": float(res.rms_position_euclid_m[j]),
+                "max_position_m": float(res.max_position_m[j]),
+                "max_force_N": float(res.max_force_N[j]), "note": "",
+            }
+    for k, row in zip(chunk.keys, rows):
+        row["key"] = k
+    return rows  # type: ignore[return-value]
+
+
+def _as_float(x) -> float:
+    return float(np.asarray(x, float))

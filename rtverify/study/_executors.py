@@ -1,0 +1,97 @@
+"""Executors for chunks: in-process, local process pool, Dask cluster.
+
+All three call the same pure function on the same chunks, and a scenario's numbers do not
+depend on which other scenarios share its batch (the simulation is elementwise across the
+batch; tested), so the results are identical whichever executor ran them.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Callable, Iterator, Sequence
+
+__all__ = ["default_jobs", "executor_slots", "map_unordered"]
+
+
+def default_jobs() -> int:
+    """Number of usable cores (affinity-aware), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - non-Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _client(scheduler):
+    from dask.distributed import Client
+    if isinstance(scheduler, str):
+        return Client(scheduler, set_as_default=False), True
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    raise TypeError("`scheduler` must be a Dask scheduler address (str) or a "
+                    f"dask.distributed.Client, got {type(scheduler).__name__}")
+
+
+def executor_slots(jobs: int | None, scheduler=None) -> int:
+    """How many chunks can run at once: Dask worker threads, or local ``jobs``."""
+    if scheduler is not None:
+        client, own = _client(scheduler)
+        try:
+            return max(1, sum(client.nthreads().values()))
+        finally:
+            if own:
+                client.close()
+    return default_jobs() if jobs is None else int(jobs)
+
+
+def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int | None = None,
+                  scheduler=None) -> Iterator[tuple[int, object]]:
+    """Yield ``(index, fn(items[index], *args))`` as the calls finish.
+
+    Parameters
+    ----------
+    fn : callable
+        Top-level (picklable) function.
+    items : sequence
+    args : tuple
+        Extra positional arguments (picklable).
+    jobs : int, optional
+        Local worker processes; default all cores; 1 runs in this process.
+    scheduler : str or dask.distributed.Client, optional
+        Run on this Dask cluster instead (address like ``"tcp://host:8786"``).
+    """
+    items = list(items)
+    if not items:
+        return
+    if scheduler is not None:
+        from dask.distributed import as_completed
+        client, own = _client(scheduler)
+        try:
+            futures = [client.submit(fn, it, *args, pure=False) for it in items]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for fut in as_completed(futures):
+                yield index[fut.key], fut.result()
+        finally:
+            if own:
+                client.close()
+        return
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"`jobs` must be >= 1, got {jobs}")
+    if jobs == 1 or len(items) == 1:
+        for i, it in enumerate(items):
+            yield i, fn(it, *args)
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=ctx) as pool:
+        pending = {pool.submit(fn, it, *args): i for i, it in enumerate(items)}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    i = pending.pop(f)
+                    yield i, f.result()
+        finally:
+            for f in pending:
+                f.cancel()

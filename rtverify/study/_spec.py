@@ -1,0 +1,169 @@
+"""Scenario specifications and their content addresses (cache keys).
+
+A :class:`ScenarioSpec` is everything that determines one closed-loop run: the controller
+(kind, design frequency, design options), the drive lag, the robot parameter θ2 and the
+simulation options. Its *key* is the SHA-256 of a canonical JSON encoding of those fields
+plus a *salt* that changes whenever the code that computes a row changes (package version,
+cache schema and the source text of the model, closed-loop, simulation, design and study
+evaluation modules). Presentation-only fields (``label``) are not part of the key, so two
+sweeps that share a scenario share its cached row.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+from rtverify._validate import check_positive
+
+__all__ = ["ScenarioSpec", "CONTROLLER_KINDS", "code_salt", "CACHE_SCHEMA"]
+
+#: Controller kinds understood by the default controller factory.
+CONTROLLER_KINDS = ("pd", "hinf", "h2")
+
+#: Bump when the layout of a cached row changes.
+CACHE_SCHEMA = 1
+
+# Packages whose source determines the numbers in a row.
+_SALT_PACKAGES = ("model", "closedloop", "simulate", "design")
+_SALT_FILES = ("study/_evaluate.py", "study/_spec.py", "_validate.py")
+
+
+def _canonical(value):
+    """JSON-ready canonical form: floats by ``repr`` (exact, handles inf), sorted dicts."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return {"f": repr(value)}
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in sorted(value.items())}
+    if isinstance(value, (tuple, list)):
+        return [_canonical(v) for v in value]
+    raise TypeError(f"cannot canonicalise a {type(value).__name__} in a scenario spec")
+
+
+@functools.lru_cache(maxsize=1)
+def code_salt() -> str:
+    """Hex digest identifying the code that computes rows (version + relevant sources).
+
+    Returns
+    -------
+    str
+        64 hex characters. Changes when the package version, ``CACHE_SCHEMA`` or the source
+        of ``rtverify.model``, ``closedloop``, ``simulate``, ``design`` (if present) or the
+        study's evaluation code changes; a changed salt makes every cached row a miss.
+    """
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    try:
+        version = metadata.version("rtverify")
+    except metadata.PackageNotFoundError:  # pragma: no cover - running from a bare tree
+        version = "0"
+    h.update(f"rtverify={version};schema={CACHE_SCHEMA}\n".encode())
+    files = []
+    for pkg in _SALT_PACKAGES:
+        d = root / pkg
+        if d.is_dir():
+            files.extend(sorted(d.rglob("*.py")))
+    files.extend(root / f for f in _SALT_FILES if (root / f).is_file())
+    for f in files:
+        h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """One scenario of a sweep (SI units).
+
+    Parameters
+    ----------
+    controller : str
+        Controller kind, one of ``CONTROLLER_KINDS``.
+    omega0_rad_s : float
+        Design frequency ω0 (rad/s), > 0.
+    tau_m_s : float or None
+        Drive time constant τ_m (s); ``None`` simulates the design model (no lag).
+    options : tuple of (str, value)
+        Design options passed to the controller factory, e.g. ``(("delta_rad_s", 1e6),)``
+        for PD or ``(("m1", 2), ("m3", 1))`` for H∞ / H2. Stored sorted by name.
+    theta2_kg_m : float
+        Robot parameter θ2 (kg·m) of the evaluation model. Default 10 (Table 1).
+    t_end_s, dt_s, t_metric_start_s : float
+        Simulated time, nominal step and start of the RMS window (s).
+    label : str
+        Display name of the controller variant (e.g. ``"pd (delta=1e3)"``); not hashed.
+    """
+
+    controller: str
+    omega0_rad_s: float
+    tau_m_s: float | None = 1.0 / 400.0
+    options: tuple = ()
+    theta2_kg_m: float = 10.0
+    t_end_s: float = 2.0
+    dt_s: float = 1.0e-4
+    t_metric_start_s: float = 1.0
+    label: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLER_KINDS:
+            raise ValueError(f"`controller` must be one of {CONTROLLER_KINDS}, "
+                             f"got {self.controller!r}")
+        object.__setattr__(self, "omega0_rad_s", check_positive("omega0_rad_s", self.omega0_rad_s))
+        if self.tau_m_s is not None:
+            object.__setattr__(self, "tau_m_s", check_positive("tau_m_s", self.tau_m_s))
+        opts = dict(self.options)
+        if len(opts) != len(tuple(self.options)):
+            raise ValueError("`options` must not repeat a name")
+        norm = []
+        for k, v in sorted(opts.items()):
+            if not isinstance(k, str):
+                raise TypeError(f"option names must be str, got {type(k).__name__}")
+            if isinstance(v, float) and math.isnan(v):
+                raise ValueError(f"option `{k}` must not be NaN")
+            norm.append((k, v))
+        object.__setattr__(self, "options", tuple(norm))
+        object.__setattr__(self, "theta2_kg_m", float(self.theta2_kg_m))
+        for name in ("t_end_s", "dt_s"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        object.__setattr__(self, "t_metric_start_s", float(self.t_metric_start_s))
+        if not self.label:
+            object.__setattr__(self, "label", self.controller)
+
+    # -- identity ---------------------------------------------------------------------------
+    def identity(self) -> dict:
+        """The hashed fields as a plain dict (``label`` excluded)."""
+        return {"controller": self.controller, "omega0_rad_s": self.omega0_rad_s,
+                "tau_m_s": self.tau_m_s, "options": dict(self.options),
+                "theta2_kg_m": self.theta2_kg_m, "t_end_s": self.t_end_s, "dt_s": self.dt_s,
+                "t_metric_start_s": self.t_metric_start_s}
+
+    def key(self, salt: str | None = None) -> str:
+        """Content address: SHA-256 of the canonical spec and the code salt (hex)."""
+        salt = code_salt() if salt is None else salt
+        payload = json.dumps({"salt": salt, "spec": _canonical(self.identity())},
+                             sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(payload.encode()).hexdigest()
+
+    @property
+    def batch_group(self) -> tuple:
+        """Fields that must be equal within one simulation batch (params and options)."""
+        return (self.theta2_kg_m, self.t_end_s, self.dt_s, self.t_metric_start_s)
+
+    def columns(self) -> dict:
+        """The spec as table columns (units in the names)."""
+        opts = dict(self.options)
+        return {"label": self.label, "controller": self.controller,
+                "omega0_rad_s": self.omega0_rad_s,
+                "tau_m_s": math.nan if self.tau_m_s is None else self.tau_m_s,
+                "delta_rad_s": float(opts.get("delta_rad_s", math.nan)),
+                "theta2_kg_m": self.theta2_kg_m,
+                "options": json.dumps(_canonical(opts), sort_keys=True),
+                "t_end_s": self.t_end_s, "dt_s": self.dt_s}
