@@ -1,0 +1,2 @@
+"""Certified stability of the hybrid force loop against the drive lag (SPEC §6).
+"""
