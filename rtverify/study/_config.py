@@ -130,6 +130,10 @@ class StudyConfig:
 
     def specs(self, sweep: str | SweepConfig) -> list[ScenarioSpec]:
         """All scenario specs of one sweep (product of its axes, controllers outermost)."""
+        return [s for _, s in self.variant_specs(sweep)]
+
+    def variant_specs(self, sweep: str | SweepConfig) -> list[tuple[str, ScenarioSpec]]:
+        """``(controller name, spec)`` pairs of one sweep, in ``specs`` order."""
         sw = self.sweep(sweep) if isinstance(sweep, str) else sweep
         axes = dict(sw.axes)
         out = []
@@ -145,10 +149,10 @@ class StudyConfig:
                 label = c.label
                 if over:
                     label += " (" + ", ".join(f"{a}={vals[a]:g}" for a in over) + ")"
-                out.append(ScenarioSpec(controller=c.kind, omega0_rad_s=vals["omega0_rad_s"],
-                                        tau_m_s=vals["tau_m_s"], options=tuple(opts.items()),
-                                        theta2_kg_m=vals["theta2_kg_m"], label=label,
-                                        **self.simulation))
+                out.append((cname, ScenarioSpec(
+                    controller=c.kind, omega0_rad_s=vals["omega0_rad_s"],
+                    tau_m_s=vals["tau_m_s"], options=tuple(opts.items()),
+                    theta2_kg_m=vals["theta2_kg_m"], label=label, **self.simulation)))
         return out
 
     def all_specs(self) -> list[ScenarioSpec]:

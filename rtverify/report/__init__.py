@@ -1,0 +1,27 @@
+"""Figures, LaTeX tables and the compiled report of the study.
+
+Public API
+----------
+save_figure, figure_controller_magnitudes, figure_position_error_circle,
+figure_force_error_circle, figure_force_error_time, figure_rms_against,
+figure_stability_boundary
+    Matplotlib (Agg) figures of paper Figs. 5-12 and the stability boundary.
+latex_table, Column
+    A ``booktabs`` + ``siunitx`` table from a DataFrame.
+compile_report, latexmk_available, ReportBuild
+    Compile ``paper/main.tex`` with latexmk.
+"""
+
+from rtverify.report._figures import (figure_controller_magnitudes, figure_force_error_circle,
+                                      figure_force_error_time, figure_position_error_circle,
+                                      figure_rms_against, figure_stability_boundary,
+                                      save_figure, style_for)
+from rtverify.report._latex import Column, latex_escape, latex_table
+from rtverify.report._compile import ReportBuild, compile_report, latexmk_available
+
+__all__ = [
+    "save_figure", "style_for", "figure_controller_magnitudes", "figure_position_error_circle",
+    "figure_force_error_circle", "figure_force_error_time", "figure_rms_against",
+    "figure_stability_boundary", "latex_table", "Column", "latex_escape",
+    "compile_report", "latexmk_available", "ReportBuild",
+]

@@ -1,0 +1,129 @@
+"""``booktabs`` + ``siunitx`` LaTeX tables generated from result tables."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import pandas as pd
+
+__all__ = ["Column", "latex_table", "latex_escape"]
+
+_ESC = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+        "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}"}
+_UNICODE = {"∞": r"$\infty$", "≈": r"$\approx$", "≤": r"$\le$", "≥": r"$\ge$", "µ": r"\textmu{}",
+            "τ": r"$\tau$", "ω": r"$\omega$", "δ": r"$\delta$", "θ": r"$\theta$", "ρ": r"$\rho$",
+            "×": r"$\times$", "→": r"$\to$", "–": "--", "—": "---", "±": r"$\pm$",
+            "₀": r"$_0$", "₂": r"$_2$", "²": r"$^2$", "√": r"$\surd$", "≠": r"$\neq$"}
+
+
+def latex_escape(text: str) -> str:
+    """Escape LaTeX specials and map the few Unicode symbols used in messages."""
+    out = []
+    for ch in str(text):
+        out.append(_ESC.get(ch) or _UNICODE.get(ch) or ch)
+    return "".join(out)
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a generated table.
+
+    Parameters
+    ----------
+    name : str
+        DataFrame column.
+    header : str
+        LaTeX header text (already LaTeX).
+    unit : str, optional
+        siunitx unit macro string, e.g. ``r"\\micro\\metre"``; shown as ``[\\unit{...}]``.
+    scale : float
+        Multiply values before formatting (e.g. 1e6 for µm).
+    digits : int
+        Significant digits for numbers.
+    kind : {"num", "text", "bool", "int", "raw"}
+        ``num`` → ``\\num{}``, ``text`` → escaped text, ``raw`` → verbatim LaTeX.
+    missing : str
+        Shown for NaN / None.
+    formatter : callable, optional
+        Custom ``value -> LaTeX`` (overrides ``kind``).
+    """
+
+    name: str
+    header: str
+    unit: str | None = None
+    scale: float = 1.0
+    digits: int = 3
+    kind: str = "num"
+    missing: str = "--"
+    formatter: Callable | None = None
+
+    def cell(self, v) -> str:
+        if self.formatter is not None:
+            return self.formatter(v)
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return self.missing
+        if self.kind == "text":
+            return latex_escape(v)
+        if self.kind == "raw":
+            return str(v)
+        if self.kind == "bool":
+            return "yes" if bool(v) else "no"
+        if self.kind == "int":
+            return f"{int(v):d}"
+        x = float(v) * self.scale
+        if math.isinf(x):
+            return r"$\infty$" if x > 0 else r"$-\infty$"
+        return rf"\num{{{x:.{self.digits}g}}}"
+
+    @property
+    def align(self) -> str:
+        return "l" if self.kind in ("text", "raw") else "r"
+
+    def head(self) -> str:
+        return self.header + (rf" [\unit{{{self.unit}}}]" if self.unit else "")
+
+
+def latex_table(df: pd.DataFrame, columns: Sequence[Column], *, caption: str, label: str,
+                note: str | None = None, size: str | None = None, placement: str = "htbp",
+                colspec: str | None = None) -> str:
+    """Render a DataFrame as a floating ``booktabs`` table with ``siunitx`` numbers.
+
+    Parameters
+    ----------
+    df : DataFrame
+    columns : sequence of Column
+    caption : str
+        LaTeX caption text.
+    label : str
+        ``\\label`` key (e.g. ``"tab:designs"``).
+    note : str, optional
+        LaTeX text set in small type under the table.
+    size : str, optional
+        A font-size command for the table body, e.g. ``"small"`` or ``"footnotesize"``.
+    placement : str
+    colspec : str, optional
+        Override the column specification (e.g. with ``p{}`` columns for long text).
+
+    Returns
+    -------
+    str
+        A complete ``table`` environment (needs ``booktabs`` and ``siunitx``).
+    """
+    spec = colspec or "".join(c.align for c in columns)
+    lines = [rf"\begin{{table}}[{placement}]", r"\centering"]
+    if size:
+        lines.append("\\" + size)
+    lines += [rf"\caption{{{caption}}}", rf"\label{{{label}}}",
+              rf"\begin{{tabular}}{{{spec}}}", r"\toprule",
+              " & ".join(c.head() for c in columns) + r" \\", r"\midrule"]
+    if len(df) == 0:
+        lines.append(rf"\multicolumn{{{len(columns)}}}{{c}}{{(no data)}} \\")
+    for _, row in df.iterrows():
+        lines.append(" & ".join(c.cell(row[c.name]) for c in columns) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    if note:
+        lines += [r"\par\smallskip", rf"{{\footnotesize {note}\par}}"]
+    lines += [r"\end{table}", ""]
+    return "\n".join(lines)

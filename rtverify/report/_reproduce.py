@@ -1,0 +1,187 @@
+"""``reproduce``: the whole study, figures, tables and the compiled report in one call."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from rtverify.report._compile import PAPER_DIR, ReportBuild, compile_report
+from rtverify.report._paper import (design_summary, make_fig05, make_fig06_07_08, make_fig09_10,
+                                    make_fig11_12, make_fig_stability, make_tables)
+from rtverify.study._cache import atomic_write_text
+from rtverify.study._claims import check_claims
+from rtverify.study._config import StudyConfig, load_config
+from rtverify.study._spec import ScenarioSpec
+from rtverify.study._study import certified_margins, run_study
+from rtverify.study._sweep import write_table
+from rtverify.study._timeresponse import time_response
+
+__all__ = ["reproduce", "ReproduceResult", "time_response_specs"]
+
+
+@dataclass
+class ReproduceResult:
+    """What :func:`reproduce` produced.
+
+    Attributes
+    ----------
+    out_dir : Path
+    stage_times_s : dict of str -> float
+        Wall-clock seconds per stage, in execution order.
+    results : DataFrame
+        All sweep rows (``sweep`` and ``variant`` columns).
+    claims : DataFrame
+        ``claim_id``, ``claim``, ``evidence``, ``verdict``.
+    report : ReportBuild
+        ``compiled`` / ``skipped`` (no latexmk; message says what to install) / ``failed``.
+    figures, tables : list of Path
+    """
+
+    out_dir: Path
+    stage_times_s: dict = field(default_factory=dict)
+    results: pd.DataFrame | None = None
+    designs: pd.DataFrame | None = None
+    certified: pd.DataFrame | None = None
+    claims: pd.DataFrame | None = None
+    report: ReportBuild | None = None
+    figures: list = field(default_factory=list)
+    tables: list = field(default_factory=list)
+
+    @property
+    def pdf(self) -> Path | None:
+        return self.report.pdf if self.report is not None else None
+
+    def summary(self) -> dict:
+        """JSON-ready summary (paths relative to ``out_dir``)."""
+        rel = lambda p: os.path.relpath(p, self.out_dir)  # noqa: E731
+        return {"out_dir": str(self.out_dir),
+                "stage_times_s": {k: round(v, 3) for k, v in self.stage_times_s.items()},
+                "total_s": round(sum(self.stage_times_s.values()), 3),
+                "report": None if self.report is None else
+                {"status": self.report.status, "message": self.report.message,
+                 "pdf": None if self.report.pdf is None else rel(self.report.pdf)},
+                "claims": [] if self.claims is None else
+                [{"claim_id": r.claim_id, "verdict": r.verdict} for r in self.claims.itertuples()],
+                "n_scenarios": 0 if self.results is None else int(len(self.results)),
+                "figures": [rel(p) for p in self.figures if str(p).endswith(".png")]}
+
+
+def time_response_specs(cfg: StudyConfig) -> list[ScenarioSpec]:
+    """Specs of the ``[time_response]`` section (first = the paper's H∞ response)."""
+    tr = cfg.time_response
+    if tr is None:
+        return []
+    out = []
+    for name in tr["controllers"]:
+        c = cfg.controllers[name]
+        out.append(ScenarioSpec(controller=c.kind, omega0_rad_s=tr["omega0_rad_s"],
+                                tau_m_s=tr["tau_m_s"], options=c.options, label=c.label,
+                                **cfg.simulation))
+    return out
+
+
+def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, scheduler=None,
+              config: str | os.PathLike | StudyConfig = "paper",
+              cache_dir: str | os.PathLike | None = None, compile_pdf: bool = True,
+              progress: bool = True, log=None) -> ReproduceResult:
+    """Run the paper study end to end: sweeps, certified margins, figures, tables, PDF.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output root: ``results/`` (CSV/Parquet tables), ``figures/`` (PNG + PDF),
+        ``report/`` (``main.tex``, ``generated/`` and ``main.pdf``), ``cache/`` (rows),
+        ``timings.json``.
+    jobs : int, optional
+        Local worker processes (default: all cores).
+    scheduler : str or dask.distributed.Client, optional
+        Dask scheduler address; the sweeps run there instead of locally.
+    config : str, path-like or StudyConfig
+        Study configuration (default ``experiments/configs/paper.toml``).
+    cache_dir : path-like, optional
+        Row cache (default ``out_dir/cache``); a re-run only computes what is missing.
+    compile_pdf : bool
+        Run latexmk (skipped with a clear message when it is not installed).
+    progress : bool
+        Progress bars on stderr.
+    log : callable, optional
+        ``log(str)`` for stage messages (default: print to stderr).
+
+    Returns
+    -------
+    ReproduceResult
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cache = out / "cache" if cache_dir is None else Path(cache_dir)
+    fig_dir, res_dir, rep_dir = out / "figures", out / "results", out / "report"
+    log = log or (lambda s: print(s, file=sys.stderr, flush=True))
+    cfg = config if isinstance(config, StudyConfig) else load_config(config)
+    R = ReproduceResult(out_dir=out)
+
+    @contextmanager
+    def stage(name):
+        t0 = time.perf_counter()
+        log(f"[reproduce] {name} ...")
+        yield
+        R.stage_times_s[name] = time.perf_counter() - t0
+        log(f"[reproduce] {name}: {R.stage_times_s[name]:.1f} s")
+
+    with stage("designs"):
+        w0 = cfg.time_response["omega0_rad_s"] if cfg.time_response else 400.0
+        R.designs, ctrls = design_summary(cfg, w0)
+        write_table(R.designs, res_dir / "designs")
+    with stage("sweeps"):
+        R.results = run_study(cfg, cache_dir=cache, jobs=jobs, scheduler=scheduler,
+                              progress=progress)
+        write_table(R.results, res_dir / "sweeps")
+        for name, g in R.results.groupby("sweep", sort=False):
+            write_table(g, res_dir / f"sweep_{name}", parquet=False)
+    with stage("time_response"):
+        responses = time_response(time_response_specs(cfg),
+                                  record_stride=(cfg.time_response or {}).get("record_stride", 10),
+                                  cache_dir=cache)
+    with stage("certify"):
+        R.certified = certified_margins(cfg)
+        write_table(R.certified, res_dir / "certified_margins")
+    with stage("claims"):
+        R.claims = check_claims(R.results, R.designs, R.certified)
+        write_table(R.claims, res_dir / "claims", parquet=False)
+    with stage("figures"):
+        R.figures += make_fig05(ctrls, fig_dir, w0)
+        R.figures += make_fig06_07_08(responses, fig_dir)
+        R.figures += make_fig09_10(R.results, fig_dir)
+        R.figures += make_fig11_12(R.results, fig_dir)
+        R.figures += make_fig_stability(R.results, R.certified, fig_dir)
+    with stage("tables"):
+        gen = rep_dir / "generated"
+        R.tables = make_tables(R.results, R.designs, R.certified, R.claims, gen / "tables")
+        (gen / "figures").mkdir(parents=True, exist_ok=True)
+        for p in R.figures:
+            if p.suffix == ".pdf":
+                shutil.copyfile(p, gen / "figures" / p.name)
+        shutil.copyfile(PAPER_DIR / "main.tex", rep_dir / "main.tex")
+        meta = {"config": cfg.source, "n_scenarios": int(len(R.results)),
+                "design_available": bool(R.designs["source"].eq("rtverify.design").any())}
+        atomic_write_text(gen / "meta.tex", "% generated\n" + "\n".join(
+            rf"\newcommand{{\gen{k.replace('_', '')}}}{{{v}}}" for k, v in
+            (("config", cfg.source.replace("_", r"\_")), ("nscenarios", meta["n_scenarios"])))
+            + "\n")
+    if compile_pdf:
+        with stage("latex"):
+            R.report = compile_report(rep_dir)
+            log(f"[reproduce] report: {R.report.status}: {R.report.message}")
+            if R.report.status == "failed":
+                log(R.report.log_tail)
+    else:
+        R.report = ReportBuild("skipped", None, "compilation not requested")
+    atomic_write_text(out / "timings.json", json.dumps(R.summary(), indent=2))
+    return R

@@ -1,0 +1,276 @@
+"""The paper's claims (SPEC §5) checked against the computed results.
+
+Verdicts: ``reproduced``, ``contradicted``, ``depends on reading ...``, ``not checked``
+(the needed results are unavailable, e.g. no H∞ design yet). Thresholds are stated in the
+evidence text so every verdict can be re-derived from the tables.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["check_claims", "CLAIMS"]
+
+#: Claim ids and the paper's wording.
+CLAIMS = {
+    "magnitudes": "Errors of several µm and several N at ω0 = 400 rad/s (H∞, τ_m = 1/400 s; "
+                  "§6.1, Figs. 6-7)",
+    "ranking": "PD ≈ H∞, both better than H2 (§6.2)",
+    "limit800": "No controller stabilises for ω0 > 800 rad/s at τ_m = 1/400 s (§6.1)",
+    "monotone_tau": "RMS errors grow monotonically with τ_m (H∞, ω0 = 400 rad/s; Figs. 11-12)",
+    "dimensions": "Controller dimensions 2, 6, 8 for PD, H∞, H2 (§4)",
+    "theta2": "Sensitivity to θ2 (Table 1: 10 kg m; formula (3): 5 kg m) -- no claim in the paper",
+}
+
+_SEVERAL = (1.0, 10.0)   # "several" = between 1 and 10 units
+_APPROX = (2.0 / 3.0, 1.5)  # "≈": ratio within a factor 1.5
+
+
+def _ok(df):
+    return df[df["status"].isin(["stable", "unstable"])]
+
+
+def _variants(df, kind):
+    return list(dict.fromkeys(df.loc[df["controller"] == kind, "variant"]))
+
+
+def _row(cid, evidence, verdict):
+    return {"claim_id": cid, "claim": CLAIMS[cid], "evidence": evidence, "verdict": verdict}
+
+
+def _fmt_um(x):
+    return "unstable" if not np.isfinite(x) else f"{x * 1e6:.3g} µm"
+
+
+def _fmt_N(x):
+    return "unstable" if not np.isfinite(x) else f"{x:.3g} N"
+
+
+def _magnitudes(om, labels):
+    at = _ok(om[np.isclose(om["omega0_rad_s"], 400.0) & np.isclose(om["tau_m_s"], 1 / 400)])
+    if at.empty:
+        return _row("magnitudes", "no results at ω0 = 400 rad/s", "not checked")
+    ev, in_range = [], {}
+    for _, r in at.iterrows():
+        p, f = r["rms_position_m"], r["rms_force_N"]
+        ok = (r["status"] == "stable" and _SEVERAL[0] <= p * 1e6 < _SEVERAL[1]
+              and _SEVERAL[0] <= f < _SEVERAL[1])
+        in_range[r["variant"]] = (ok, p, f)
+        ev.append(f"{labels.get(r['variant'], r['variant'])}: {_fmt_um(p)}, {_fmt_N(f)}")
+    text = ("RMS (1-2 s) tangential position / normal force error: " + "; ".join(ev)
+            + f". 'Several' taken as [{_SEVERAL[0]:g}, {_SEVERAL[1]:g}) µm and N.")
+    hinf = [v for v in in_range if v.startswith("hinf") or v == "hinf"]
+    main = hinf[0] if hinf else None
+    if main is None:
+        return _row("magnitudes", text + " H∞ results unavailable.", "not checked")
+    ok, p, f = in_range[main]
+    pos_ok = np.isfinite(p) and _SEVERAL[0] <= p * 1e6 < _SEVERAL[1]
+    f_ok = np.isfinite(f) and _SEVERAL[0] <= f < _SEVERAL[1]
+    if ok:
+        verdict = "reproduced"
+    elif f_ok and not pos_ok:
+        verdict = (f"partly: force reproduced, position contradicted ({_fmt_um(p)}, set by "
+                   "the fixed 140 rad/s trajectory loop)")
+    elif pos_ok and not f_ok:
+        verdict = "partly: position reproduced, force contradicted"
+    else:
+        verdict = "contradicted"
+    pd_v = [v for v in in_range if v.startswith("pd")]
+    if len({in_range[v][0] for v in pd_v}) > 1:
+        verdict += "; for PD it depends on reading δ"
+    return _row("magnitudes", text, verdict)
+
+
+def _ranking(om, labels):
+    d = om[om["status"] == "stable"]
+    need = {k: _variants(d, k) for k in ("pd", "hinf", "h2")}
+    if not all(need.values()):
+        missing = [k for k, v in need.items() if not v]
+        return _row("ranking", f"no stable results for {missing}", "not checked")
+    pv, hv, h2v = need["pd"][0], need["hinf"][0], need["h2"][0]
+    piv = d[d["variant"].isin([pv, hv, h2v])].pivot_table(
+        index="omega0_rad_s", columns="variant", values=["rms_force_N", "rms_position_m"])
+    piv = piv.dropna()
+    if piv.empty:
+        return _row("ranking", "no ω0 at which all three are stable", "not checked")
+    ev, approx, h2_worse = [], True, True
+    for m, name in (("rms_force_N", "force"), ("rms_position_m", "position")):
+        r_h = float(np.median(piv[m][hv] / piv[m][pv]))
+        r_2 = float(np.median(piv[m][h2v] / piv[m][pv]))
+        frac = float(np.mean(piv[m][h2v] > np.maximum(piv[m][pv], piv[m][hv])))
+        ev.append(f"{name}: median H∞/PD = {r_h:.3g}, median H2/PD = {r_2:.3g}, "
+                  f"H2 worst at {frac:.0%} of ω0")
+        approx &= _APPROX[0] <= r_h <= _APPROX[1]
+        if name == "force":
+            h2_worse = frac >= 0.75
+    n = len(piv)
+    text = (f"Over the {n} ω0 values (τ_m = 1/400 s) where {labels.get(pv, pv)}, "
+            f"{labels.get(hv, hv)} and {labels.get(h2v, h2v)} are all stable: " + "; ".join(ev)
+            + f". '≈' taken as a ratio in [{_APPROX[0]:.2f}, {_APPROX[1]:.2f}]; "
+            "'better than H2' as H2 having the largest RMS force error at >= 75% of ω0.")
+    if approx and h2_worse:
+        verdict = "reproduced"
+    elif approx:
+        verdict = "partly: PD ≈ H∞ reproduced, H2 not worse"
+    elif h2_worse:
+        verdict = "partly: H2 worst reproduced, PD and H∞ not comparable"
+    else:
+        verdict = "contradicted"
+    return _row("ranking", text, verdict)
+
+
+def _limit(om, labels, cert):
+    d = _ok(om[np.isclose(om["tau_m_s"], 1 / 400)])
+    if d.empty:
+        return _row("limit800", "no ω0 sweep at τ_m = 1/400 s", "not checked")
+    ev, agrees = [], {}
+    for v, g in d.groupby("variant", sort=False):
+        st = g[g["status"] == "stable"]["omega0_rad_s"]
+        un = g[g["status"] == "unstable"]["omega0_rad_s"]
+        last = float(st.max()) if len(st) else math.nan
+        first_un = float(un.min()) if len(un) else math.nan
+        above = g[g["omega0_rad_s"] > 800.0]
+        ok = bool(len(above)) and bool((above["status"] == "unstable").all()) and \
+            bool((g[g["omega0_rad_s"] <= 800.0]["status"] == "stable").all())
+        agrees[v] = ok
+        s = (f"{labels.get(v, v)}: largest simulated stable ω0 = {last:g}, first unstable = "
+             + (f"{first_un:g}" if np.isfinite(first_un) else "none")
+             + " rad/s")
+        big = g[(g["status"] == "stable") & (g["omega0_rad_s"] > 800.0)]["rms_force_N"]
+        if len(big):
+            s += f" (RMS force above 800 rad/s up to {float(big.max()):.3g} N)"
+        if cert is not None and len(cert):
+            c = cert[(cert["variant"] == v)].sort_values("omega0_rad_s")
+            c = c[np.isfinite(c["tau_max_s"].astype(float))]
+            if len(c):
+                good = c[c["tau_max_s"] > 1 / 400]["omega0_rad_s"]
+                s += (f"; certified stable at τ_m = 1/400 s up to ω0 = "
+                      f"{float(good.max()) if len(good) else 0:g} rad/s on the certify grid")
+        ev.append(s)
+    text = "; ".join(ev) + ". Grid step as in the configuration."
+    main = {k: _variants(d, k) for k in ("pd", "hinf", "h2")}
+    if not main["hinf"] or not main["h2"]:
+        verdict = "not checked (H∞/H2 unavailable)"
+        pdv = main["pd"]
+        if len({agrees[v] for v in pdv}) > 1:
+            verdict += "; for PD it depends on reading δ"
+        return _row("limit800", text, verdict)
+    primary = [main["pd"][0], main["hinf"][0], main["h2"][0]]
+    vals = [agrees[v] for v in primary]
+    if all(vals):
+        verdict = "reproduced"
+    elif not any(vals):
+        verdict = "contradicted"
+    else:
+        verdict = "partly: holds for " + ", ".join(labels.get(v, v) for v, a in
+                                                   zip(primary, vals) if a)
+    pdv = main["pd"]
+    if len({agrees[v] for v in pdv}) > 1:
+        verdict += "; for PD it depends on reading δ (" + ", ".join(
+            f"{labels.get(v, v)}: {'yes' if agrees[v] else 'no'}" for v in pdv) + ")"
+    return _row("limit800", text, verdict)
+
+
+def _monotone(tau, labels):
+    d = _ok(tau[np.isclose(tau["omega0_rad_s"], 400.0)])
+    if d.empty:
+        return _row("monotone_tau", "no τ_m sweep at ω0 = 400 rad/s", "not checked")
+    ev, mono = [], {}
+    for v, g in d.groupby("variant", sort=False):
+        g = g.sort_values("tau_m_s")
+        ok = True
+        parts = []
+        for m, name in (("rms_position_m", "position"), ("rms_force_N", "force")):
+            y = g[m].to_numpy(float)
+            y = np.where(g["status"] == "stable", y, np.inf)  # unstable = unbounded error
+            dif = np.diff(y)
+            inc = bool(np.all((dif > 0) | (np.isinf(y[1:]) & np.isinf(y[:-1]))))
+            ok &= inc
+            fin = y[np.isfinite(y)]
+            parts.append(f"{name} {'increasing' if inc else 'NOT monotone'}"
+                         + (f" ({fin[0]:.3g} → {fin[-1]:.3g})" if len(fin) else ""))
+        mono[v] = ok
+        ev.append(f"{labels.get(v, v)}: " + ", ".join(parts))
+    taus = sorted(d["tau_m_s"].unique())
+    text = (f"τ_m from {taus[0] * 1e3:.3g} to {taus[-1] * 1e3:.3g} ms ({len(taus)} values; "
+            "unstable counted as unbounded): " + "; ".join(ev))
+    hv = _variants(d, "hinf")
+    if not hv:
+        others = [v for v in mono if v.startswith("pd")]
+        verdict = "not checked (H∞ unavailable)"
+        if others:
+            verdict += "; PD: " + ("monotone" if all(mono[v] for v in others) else "not monotone")
+        return _row("monotone_tau", text, verdict)
+    verdict = "reproduced" if mono[hv[0]] else "contradicted"
+    not_mono = [labels.get(v, v) for v, m in mono.items() if not m]
+    if not_mono and mono[hv[0]]:
+        verdict += " for H∞ (not monotone: " + ", ".join(not_mono) + ")"
+    return _row("monotone_tau", text, verdict)
+
+
+def _dimensions(designs):
+    want = {"pd": 2, "hinf": 6, "h2": 8}
+    if designs is None or designs.empty:
+        return _row("dimensions", "no designs", "not checked")
+    ev, got = [], {}
+    for _, r in designs.iterrows():
+        k = r["controller"]
+        if k in want and k not in got and np.isfinite(r.get("dimension", np.nan)):
+            got[k] = int(r["dimension"])
+            ev.append(f"{r['label']}: order {int(r['order'])} per axis, dimension "
+                      f"{int(r['dimension'])} (paper {want[k]})")
+    text = "; ".join(ev) + ". Dimension = 2 axes × per-axis order."
+    if set(got) != set(want):
+        return _row("dimensions", text, f"not checked for {sorted(set(want) - set(got))}"
+                    + ("; PD matches" if got.get("pd") == 2 else ""))
+    bad = [k for k in want if got[k] != want[k]]
+    return _row("dimensions", text, "reproduced" if not bad else
+                "contradicted for " + ", ".join(bad))
+
+
+def _theta2(th, labels):
+    d = th[th["status"] == "stable"]
+    if d.empty or d["theta2_kg_m"].nunique() < 2:
+        return _row("theta2", "no θ2 sweep", "not checked")
+    ev = []
+    for (v, w), g in d.groupby(["variant", "omega0_rad_s"], sort=False):
+        g = g.set_index("theta2_kg_m")
+        if 5.0 in g.index and 10.0 in g.index:
+            rp = g.loc[5.0, "rms_position_m"] / g.loc[10.0, "rms_position_m"] - 1
+            rf = g.loc[5.0, "rms_force_N"] / g.loc[10.0, "rms_force_N"] - 1
+            ev.append(f"{labels.get(v, v)} at {w:g} rad/s: position {rp:+.1%}, force {rf:+.1%}")
+    unst = th[th["status"] == "unstable"]
+    if len(unst):
+        ev.append(f"{len(unst)} scenario(s) unstable")
+    return _row("theta2", "RMS change for θ2 = 5 relative to θ2 = 10: " + "; ".join(ev),
+                "sensitivity (informational)")
+
+
+def check_claims(results: pd.DataFrame, designs: pd.DataFrame | None = None,
+                 certified: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Check the paper's claims against a study's results.
+
+    Parameters
+    ----------
+    results : DataFrame
+        :func:`run_study` output with sweeps ``omega0``, ``tau`` and (optionally) ``theta2``.
+    designs : DataFrame, optional
+        Design summary (``controller``, ``label``, ``order``, ``dimension``).
+    certified : DataFrame, optional
+        :func:`certified_margins` output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``claim_id``, ``claim``, ``evidence``, ``verdict`` (one row per entry of ``CLAIMS``).
+    """
+    labels = dict(zip(results["variant"], results["label"]))
+    om = results[results["sweep"] == "omega0"]
+    tau = results[results["sweep"] == "tau"]
+    th = results[results["sweep"] == "theta2"]
+    rows = [_magnitudes(om, labels), _ranking(om, labels), _limit(om, labels, certified),
+            _monotone(tau, labels), _dimensions(designs), _theta2(th, labels)]
+    return pd.DataFrame(rows, columns=["claim_id", "claim", "evidence", "verdict"])
