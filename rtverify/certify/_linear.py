@@ -55,7 +55,7 @@ __all__ = [
     "FrozenConfiguration", "frozen_configuration", "trajectory_configurations",
     "frozen_loop_matrix", "normal_axis_matrix", "normal_axis_affine",
     "closed_loop_rhs", "ControllerBatch", "held_reference_params", "held_equilibrium",
-    "fd_jacobian", "task_coordinates_transform", "kappa_range",
+    "fd_jacobian", "task_coordinates_transform", "kappa_range", "kappa_rate_bound",
 ]
 
 
@@ -456,3 +456,17 @@ def task_coordinates_transform(config: FrozenConfiguration, n_ctrl: int,
     T[4:6, 4:6] = Rinv @ HinvJ
     T[6:, 6:] = np.eye(n_ctrl)
     return T
+
+
+def kappa_rate_bound(params: StudyParams | None = None, n_grid: int = 1440) -> float:
+    """Bound on |dκ'/dt| along the task (1/s³): max |dκ'/dψ| · |ψ̇_d| with a 5 % allowance.
+
+    dκ'/dψ is evaluated by central differences on a dense grid; the allowance covers the
+    grid and the difference between the actual and the desired angular rate.
+    """
+    params = StudyParams() if params is None else params
+    psis = np.linspace(0.0, 2.0 * math.pi, n_grid, endpoint=False)
+    h = 1e-5
+    d = [(frozen_configuration(p + h, params).kappa_1_s2
+          - frozen_configuration(p - h, params).kappa_1_s2) / (2 * h) for p in psis]
+    return 1.05 * float(np.max(np.abs(d))) * abs(params.task.angular_rate_rad_s)

@@ -37,6 +37,8 @@ class LoopSignals:
         Commanded joint force/torque τ = tau0 + b v.
     F_e_N : ndarray (N, 2)
         Measured contact force.
+    u0, u_dir : ndarray (N, 2)
+        Cartesian acceleration command u = u^x + u^f = u0 + u_dir v (m/s²).
     """
 
     e_force_N: np.ndarray
@@ -47,6 +49,8 @@ class LoopSignals:
     tau0: np.ndarray
     b: np.ndarray
     F_e_N: np.ndarray
+    u0: np.ndarray
+    u_dir: np.ndarray
 
 
 def loop_signals(t: float, q: np.ndarray, qd: np.ndarray, params: StudyParams) -> LoopSignals:
@@ -131,4 +135,5 @@ def loop_signals(t: float, q: np.ndarray, qd: np.ndarray, params: StudyParams) -
         e_position_m=np.stack([ex1, ex2], axis=-1),
         penetration_m=d, tau0=tau0, b=np.stack([b1, b2], axis=-1),
         F_e_N=np.stack([Fe1, Fe2], axis=-1),
+        u0=np.stack([u1, u2], axis=-1), u_dir=np.stack([-n1 / Ke, -n2 / Ke], axis=-1),
     )

@@ -87,11 +87,13 @@ def figure_controller_magnitudes(controllers: Mapping[str, object], *,
 
 
 def _window(resp, t_window):
+    if t_window is None:
+        t_window = (resp.spec.t_metric_start_s, resp.spec.t_end_s)
     t = resp.t_s
     return (t >= t_window[0]) & (t <= t_window[1])
 
 
-def figure_position_error_circle(resp, *, scale: float = 400.0, t_window=(1.0, 2.0),
+def figure_position_error_circle(resp, *, scale: float = 400.0, t_window=None,
                                  params: StudyParams | None = None):
     """Fig. 6: tangential position error drawn along the circle, magnified ``scale`` times.
 
@@ -103,8 +105,8 @@ def figure_position_error_circle(resp, *, scale: float = 400.0, t_window=(1.0, 2
     resp : TimeResponse
     scale : float
         Magnification of the position error (paper: 400).
-    t_window : (float, float)
-        Times shown (s).
+    t_window : (float, float), optional
+        Times shown (s); default the RMS window of the scenario (paper: 1-2 s).
     params : StudyParams, optional
     """
     p = StudyParams() if params is None else params
@@ -129,7 +131,7 @@ def figure_position_error_circle(resp, *, scale: float = 400.0, t_window=(1.0, 2
     return fig
 
 
-def figure_force_error_circle(resp, *, force_scale_N: float = 100.0, t_window=(1.0, 2.0),
+def figure_force_error_circle(resp, *, force_scale_N: float = 100.0, t_window=None,
                               n_lines: int = 180, params: StudyParams | None = None):
     """Fig. 7: normal force error as radial lines on the circle.
 
@@ -141,7 +143,8 @@ def figure_force_error_circle(resp, *, force_scale_N: float = 100.0, t_window=(1
     resp : TimeResponse
     force_scale_N : float
         Force represented by a line of length R_d.
-    t_window : (float, float)
+    t_window : (float, float), optional
+        Default the RMS window of the scenario.
     n_lines : int
         Number of lines drawn (evenly spaced samples of the window).
     params : StudyParams, optional
@@ -172,7 +175,7 @@ def figure_force_error_circle(resp, *, force_scale_N: float = 100.0, t_window=(1
     return fig
 
 
-def figure_force_error_time(resps: Sequence, *, t_window=(0.0, 2.0)):
+def figure_force_error_time(resps: Sequence, *, t_window=None):
     """Fig. 8: normal force error against time (one line per response, first emphasised).
 
     Parameters
@@ -181,12 +184,16 @@ def figure_force_error_time(resps: Sequence, *, t_window=(0.0, 2.0)):
     t_window : (float, float)
     """
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    if t_window is None and resps:
+        t_window = (0.0, resps[0].spec.t_end_s)
     for i, r in enumerate(resps):
         m = _window(r, t_window)
         st = style_for(r.spec.controller, r.spec.label)
         ax.plot(r.t_s[m], r.e_force_N[m], color=st["color"], lw=1.2 if i == 0 else 0.8,
                 alpha=1.0 if i == 0 else 0.7, label=r.spec.label)
-    ax.axvspan(1.0, t_window[1], color="0.92", zorder=-1, label="RMS window")
+    if resps:
+        ax.axvspan(resps[0].spec.t_metric_start_s, resps[0].spec.t_end_s, color="0.92",
+                   zorder=-1, label="RMS window")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"normal force error $e_F$ [N]")
     ax.grid(True, alpha=0.3)

@@ -54,7 +54,7 @@ class SimulationOptions:
         Simulated time (s), default 2.
     dt_s : float
         Nominal fixed step (s); the step actually used is t_end / ceil(t_end / dt).
-        Default 1e-4.
+        Default 2e-4 (RMS errors converged to ~1e-5 relative, see README).
     t_metric_start_s : float
         Start of the RMS window (s); the window is [t_metric_start, t_end]. Default 1.
     max_position_error_m : float
@@ -66,7 +66,7 @@ class SimulationOptions:
     """
 
     t_end_s: float = 2.0
-    dt_s: float = 1.0e-4
+    dt_s: float = 2.0e-4
     t_metric_start_s: float = 1.0
     max_position_error_m: float = 0.05
     max_force_error_N: float = 1.0e4
@@ -109,6 +109,9 @@ class SimulationResult:
         Max |error| over the same window; NaN for unstable runs.
     wall_s : float
         Wall-clock time of the whole batch (s).
+    final_state : ndarray, shape (N, 6 + n)
+        (q, q̇, f, z) at t_end (at divergence for unstable runs); z padded to the largest
+        controller order n of the batch.
     trajectories : dict or None
         With ``record_stride``: ``t_s`` (n,), ``e_tangential_m``, ``e_force_N`` (n, N),
         ``x_m`` (n, N, 2).
@@ -125,6 +128,7 @@ class SimulationResult:
     max_force_N: np.ndarray
     dt_s: float
     wall_s: float
+    final_state: np.ndarray = field(default=None, repr=False)
     trajectories: dict | None = field(default=None, repr=False)
 
     @property
@@ -346,5 +350,6 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         rms_position_m=rms[0] * nan, rms_force_N=rms[1] * nan,
         rms_position_euclid_m=rms[2] * nan,
         max_position_m=mx[0] * nan, max_force_N=mx[1] * nan,
-        dt_s=h, wall_s=time.perf_counter() - wall0, trajectories=rec,
+        dt_s=h, wall_s=time.perf_counter() - wall0,
+        final_state=np.concatenate([y, z], axis=1), trajectories=rec,
     )

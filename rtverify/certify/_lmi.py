@@ -1,0 +1,252 @@
+"""LMI robust stability of the normal-axis loop over a τ_m interval and every configuration.
+
+Model: A(θ, κ) = A00 + θ A1 + κ Aκ (``normal_axis_affine``), θ = 1/τ_m ∈ [θ_a, θ_b] and
+κ' = K_e/m_n ∈ [κ_min, κ_max] (the whole range along the circle). Certificate: a Lyapunov
+matrix P(θ, κ) = P0 + θ P1 + κ P2 with
+
+    P ≻ 0,  A(θ_i, κ_k)ᵀ P + P A(θ_i, κ_k) ± r P2 ≺ 0  at every vertex (θ_i, κ_k, ±r),
+    A1ᵀ P1 + P1 A1 ⪰ 0,  Aκᵀ P2 + P2 Aκ ⪰ 0  (multiconvexity),
+
+(Gahinet, Apkarian & Chilali 1996), where r bounds |κ̇| along the trajectory (the term
+±r P2 is Ṗ). With P2 = 0 (``kappa_rate_1_s3=None``) P is common in κ and certifies the
+loop for *any* time variation of the configuration; with P1 = 0 also for time-varying τ_m.
+Every constant τ_m in the interval is covered.
+
+Numerics (LMI_NOTES pitfalls 1–3, 9): time is scaled by ω_s (A/ω_s) and the states by a
+diagonal balancing of the central vertex, strictness is a margin ε on normalised data
+(P ⪰ I), and the result is re-checked after the solver returns — eigenvalues of every LMI
+block with a relative margin — independently of the solver status. The status is one of
+``certified``, ``not_certified`` (solver returned a point that fails the re-check),
+``infeasible`` (solver: infeasible), ``solver_failed``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from rtverify.certify._linear import normal_axis_affine
+from rtverify.closedloop import ForceController
+
+__all__ = ["LmiStability", "robust_stability_lmi"]
+
+
+@dataclass(frozen=True)
+class LmiStability:
+    """Result of the robust-stability LMI.
+
+    Attributes
+    ----------
+    status : str
+        ``certified`` / ``not_certified`` / ``infeasible`` / ``solver_failed``.
+    tau_interval_s : tuple of float
+        τ_m interval (s).
+    kappa_interval_1_s2 : tuple of float
+        Configuration range κ' (1/s²).
+    kappa_rate_1_s3 : float or None
+        Bound on |κ̇| used (None: arbitrary variation, P common in κ).
+    parameter_dependent : bool
+        P affine in θ = 1/τ_m.
+    min_margin : float
+        Smallest relative eigenvalue margin found by the re-check (> margin when certified).
+    solver_status : str
+    P0, P1, P2 : ndarray
+        Lyapunov matrices in the scaled coordinates, P = P0 + θ̃ P1 + κ̃ P2 with
+        θ̃ = θ/ω_s, κ̃ = κ/ω_s², states x̃ = D⁻¹ x.
+    scaling : ndarray
+        (D, ω_s) concatenated.
+    wall_s : float
+    """
+
+    status: str
+    tau_interval_s: tuple
+    kappa_interval_1_s2: tuple
+    kappa_rate_1_s3: float | None
+    parameter_dependent: bool
+    min_margin: float
+    solver_status: str
+    P0: np.ndarray = field(repr=False, default=None)
+    P1: np.ndarray = field(repr=False, default=None)
+    P2: np.ndarray = field(repr=False, default=None)
+    scaling: np.ndarray = field(repr=False, default=None)
+    wall_s: float = 0.0
+
+    @property
+    def certified(self) -> bool:
+        """True iff the re-check passed."""
+        return self.status == "certified"
+
+    def verify(self, controller: ForceController, *, stiffness_N_per_m: float = 1.0e6,
+               margin: float = 1e-9) -> bool:
+        """Re-check the stored matrices against the model, without the solver.
+
+        Returns True iff every vertex LMI and the multiconvexity conditions hold with the
+        relative eigenvalue ``margin``.
+        """
+        if self.P0 is None:
+            return False
+        verts, A1s, Aks = _scaled_vertices(controller, self.tau_interval_s,
+                                           self.kappa_interval_1_s2, stiffness_N_per_m,
+                                           self.scaling)
+        ws = self.scaling[-1]
+        rate = 0.0 if self.kappa_rate_1_s3 is None else self.kappa_rate_1_s3 / ws**3
+        return _recheck(verts, A1s, Aks, self.P0, self.P1, self.P2, rate, margin)[0]
+
+
+def _scaled_vertices(controller, tau_interval, kappa_interval, Ke, scaling):
+    """Vertices (θ/ω_s, D⁻¹ A D / ω_s) and the scaled θ-coefficient D⁻¹ A1 D."""
+    k0, k1 = kappa_interval
+    t_lo, t_hi = tau_interval
+    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
+    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    d, ws = scaling[:-1], scaling[-1]
+    Dm, Di = np.diag(d), np.diag(1.0 / d)
+    verts = []
+    for t_ in sorted({1.0 / t_hi, 1.0 / t_lo}):
+        for kap, A0 in ((k0, A0a), (k1, A0b)):
+            verts.append((t_ / ws, kap / ws**2, Di @ (A0 + t_ * A1) @ Dm / ws))
+    Ak = np.zeros_like(A1)
+    Ak[2, 1] = -1.0
+    # A/ω_s = … + (θ/ω_s) A1s + (κ/ω_s²) Aks
+    return verts, Di @ A1 @ Dm, Di @ Ak @ Dm * ws
+
+
+def _scaling_for(controller, tau_interval, kappa_interval, Ke):
+    k0, k1 = kappa_interval
+    t_lo, t_hi = tau_interval
+    th = [1.0 / t_hi, 1.0 / t_lo]
+    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
+    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    ws = max(th)
+    Amid = (0.5 * (A0a + A0b) + 0.5 * (th[0] + th[1]) * A1) / ws
+    _, (d, _) = sla.matrix_balance(Amid, permute=False, separate=True)
+    return np.r_[d, ws]
+
+
+def _recheck(verts, A1s, Aks, P0, P1, P2, rate, margin):
+    """Float re-check of every LMI block; returns (ok, smallest relative margin)."""
+    worst = math.inf
+    for th, kap, A in verts:
+        P = 0.5 * ((P0 + th * P1 + kap * P2) + (P0 + th * P1 + kap * P2).T)
+        sc = max(np.linalg.norm(P, 2), 1e-300)
+        worst = min(worst, np.linalg.eigvalsh(P)[0] / sc)
+        for r in ((-rate, rate) if rate else (0.0,)):
+            L = A.T @ P + P @ A + r * P2
+            L = 0.5 * (L + L.T)
+            worst = min(worst, -np.linalg.eigvalsh(L)[-1] / (sc * max(np.linalg.norm(A, 2), 1.0)))
+    for Pk, Ak in ((P1, A1s), (P2, Aks)):
+        if np.any(Pk):
+            Q = Ak.T @ Pk + Pk @ Ak
+            Q = 0.5 * (Q + Q.T)
+            sc = max(np.linalg.norm(Q, 2), np.linalg.norm(Pk, 2), 1e-300)
+            if np.linalg.eigvalsh(Q)[0] / sc < -margin:               # ⪰ 0 (non-strict)
+                return False, worst
+    return worst > margin, worst
+
+
+def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[float, float],
+                         kappa_interval_1_s2: tuple[float, float], *,
+                         kappa_rate_1_s3: float | None = None,
+                         stiffness_N_per_m: float = 1.0e6, parameter_dependent: bool = True,
+                         eps: float = 1e-7, margin: float = 1e-9,
+                         solver_options: dict | None = None) -> LmiStability:
+    """Certify the normal-axis loop for all τ_m in an interval and all configurations.
+
+    Parameters
+    ----------
+    controller : ForceController
+    tau_interval_s : (float, float)
+        [τ_lo, τ_hi] (s), 0 < τ_lo ≤ τ_hi.
+    kappa_interval_1_s2 : (float, float)
+        [κ_min, κ_max] (1/s²), e.g. ``kappa_range()``.
+    kappa_rate_1_s3 : float or None
+        None: P common in κ — valid for *arbitrarily fast* variation of the configuration.
+        A number r ≥ 0: P(θ, κ) = P0 + θ P1 + κ P2 with |κ̇| ≤ r (1/s³) — valid for the
+        actual, rate-bounded motion along the trajectory (``kappa_rate_bound()``).
+    stiffness_N_per_m : float
+        K_e (N/m).
+    parameter_dependent : bool
+        P affine in θ with multiconvexity (True), or independent of θ (False: also valid
+        for time-varying τ_m).
+    eps : float
+        Strictness margin of the LMIs on the normalised data (P ⪰ I).
+    margin : float
+        Relative eigenvalue margin of the independent re-check.
+    solver_options : dict, optional
+        Passed to Clarabel through cvxpy (per call, never global).
+
+    Returns
+    -------
+    LmiStability
+    """
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    t_lo, t_hi = float(tau_interval_s[0]), float(tau_interval_s[1])
+    if not 0 < t_lo <= t_hi:
+        raise ValueError(f"`tau_interval_s` must satisfy 0 < lo <= hi, got {tau_interval_s!r}")
+    k0, k1 = float(kappa_interval_1_s2[0]), float(kappa_interval_1_s2[1])
+    if not 0 <= k0 <= k1:
+        raise ValueError(f"`kappa_interval_1_s2` must satisfy 0 <= lo <= hi, got "
+                         f"{kappa_interval_1_s2!r}")
+    if kappa_rate_1_s3 is not None and not kappa_rate_1_s3 >= 0:
+        raise ValueError(f"`kappa_rate_1_s3` must be None or >= 0, got {kappa_rate_1_s3!r}")
+    scaling = _scaling_for(controller, (t_lo, t_hi), (k0, k1), stiffness_N_per_m)
+    ws = scaling[-1]
+    verts, A1s, Aks = _scaled_vertices(controller, (t_lo, t_hi), (k0, k1), stiffness_N_per_m,
+                                       scaling)
+    rate = 0.0 if kappa_rate_1_s3 is None else float(kappa_rate_1_s3) / ws**3
+    n = A1s.shape[0]
+    Z = np.zeros((n, n))
+    P0 = cp.Variable((n, n), symmetric=True)
+    P1 = cp.Variable((n, n), symmetric=True) if parameter_dependent and t_lo < t_hi else None
+    P2 = cp.Variable((n, n), symmetric=True) if kappa_rate_1_s3 is not None and k0 < k1 else None
+    I = np.eye(n)
+    cons = []
+    for th, kap, A in verts:
+        P = P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
+        cons.append(P >> I)
+        for r in ((-rate, rate) if P2 is not None else (0.0,)):
+            L = A.T @ P + P @ A + (r * P2 if P2 is not None else 0)
+            cons.append(0.5 * (L + L.T) << -eps * I)
+    for Pk, Ak in ((P1, A1s), (P2, Aks)):
+        if Pk is not None:
+            Q = Ak.T @ Pk + Pk @ Ak
+            cons.append(0.5 * (Q + Q.T) >> 0)
+    obj = cp.Minimize(sum(cp.trace(P0 + (th * P1 if P1 is not None else 0)
+                                   + (kap * P2 if P2 is not None else 0))
+                          for th, kap, _ in verts))
+    prob = cp.Problem(obj, cons)
+    opts = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
+    opts.update(solver_options or {})
+    common = dict(tau_interval_s=(t_lo, t_hi), kappa_interval_1_s2=(k0, k1),
+                  kappa_rate_1_s3=kappa_rate_1_s3, parameter_dependent=P1 is not None,
+                  scaling=scaling)
+    try:
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL, **opts)
+        sstat = str(prob.status)
+    except Exception as exc:  # noqa: BLE001 - any solver failure is reported, never silent
+        return LmiStability("solver_failed", min_margin=-math.inf, solver_status=f"error: {exc}",
+                            wall_s=time.perf_counter() - t0, **common)
+    if sstat in ("infeasible", "infeasible_inaccurate"):
+        return LmiStability("infeasible", min_margin=-math.inf, solver_status=sstat,
+                            wall_s=time.perf_counter() - t0, **common)
+    if P0.value is None:
+        return LmiStability("solver_failed", min_margin=-math.inf, solver_status=sstat,
+                            wall_s=time.perf_counter() - t0, **common)
+
+    def val(V):
+        return Z if V is None else 0.5 * (V.value + V.value.T)
+
+    P0v, P1v, P2v = val(P0), val(P1), val(P2)
+    ok, worst = _recheck(verts, A1s, Aks, P0v, P1v, P2v, rate, margin)
+    return LmiStability("certified" if ok else "not_certified", min_margin=float(worst),
+                        solver_status=sstat, P0=P0v, P1=P1v, P2=P2v,
+                        wall_s=time.perf_counter() - t0, **common)

@@ -1,0 +1,299 @@
+"""The ``rtverify`` command (CLI contract of DESIGN.md).
+
+Every command that computes numbers accepts ``--json`` and then prints exactly one JSON object
+on stdout (SI units). Bad arguments exit with status 2 and a one-line message on stderr that
+names the argument.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+__all__ = ["main"]
+
+CONTROLLERS = ("pd", "hinf", "h2")
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(2)
+
+
+class UsageError(Exception):
+    """A bad argument detected after parsing (exit status 2)."""
+
+
+def _positive(name: str, *, allow_inf: bool = False):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if math.isnan(value) or (math.isinf(value) and not allow_inf) or value <= 0:
+            rng = "(0, inf]" if allow_inf else "(0, inf)"
+            raise argparse.ArgumentTypeError(f"{name} must be in {rng}, got {text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+def _finite(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+def _emit(args, payload: dict, lines: list[str]) -> None:
+    if args.json:
+        print(json.dumps(payload, allow_nan=False, default=_json_default))
+    else:
+        print("\n".join(lines))
+
+
+def _json_default(obj):
+    import numpy as np
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def _json_float(x):
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
+
+
+def _study_params(args):
+    from rtverify.model import RobotParams, StudyParams
+    try:
+        return StudyParams(robot=RobotParams(theta2_kg_m=args.theta2))
+    except ValueError as exc:
+        raise UsageError(f"argument --theta2: {exc}") from None
+
+
+def _force_controller(kind: str, omega0: float, delta):
+    """The per-axis force controller of ``kind`` designed at ``omega0``."""
+    from rtverify.closedloop import pd_controller
+    try:
+        from rtverify.design import design_controller
+    except ImportError:
+        design_controller = None
+    if kind == "pd" and (design_controller is None or delta is not None):
+        return pd_controller(omega0, delta if delta is not None else 1e3 * omega0), None
+    if design_controller is None:
+        raise UsageError(f"argument --controller: {kind!r} is not yet available "
+                         "(rtverify.design is not installed)")
+    options = {"delta_rad_s": delta} if (kind == "pd" and delta is not None) else {}
+    result = design_controller(kind, omega0, **options)
+    return result.force_controller, result
+
+
+def cmd_simulate(args) -> int:
+    from rtverify.simulate import Scenario, SimulationOptions, simulate
+    if args.delta is not None and args.controller != "pd":
+        raise UsageError("argument --delta: only applies to --controller pd")
+    params = _study_params(args)
+    ctrl, _ = _force_controller(args.controller, args.omega0, args.delta)
+    opts = {"t_end_s": args.t_end}
+    if args.dt is not None:
+        opts["dt_s"] = args.dt
+    if args.t_end <= 1.0:
+        opts["t_metric_start_s"] = 0.5 * args.t_end
+    try:
+        options = SimulationOptions(**opts)
+    except ValueError as exc:
+        raise UsageError(f"argument --dt: {exc}") from None
+    wall0 = time.perf_counter()
+    res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
+    row = res.row(0)
+    payload = {
+        "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
+        "delta_rad_s": args.delta, "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
+        "dt_s": res.dt_s, "order": ctrl.order,
+        **{k: row[k] for k in ("stable", "status", "diverged_at_s", "contact_lost",
+                               "rms_position_m", "rms_force_N", "rms_position_euclid_m",
+                               "max_position_m", "max_force_N")},
+        "wall_s": time.perf_counter() - wall0,
+    }
+    lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s, tau_m = {args.tau_m:g} s: "
+             f"{row['status']}" + (" (contact lost)" if row["contact_lost"] else "")]
+    if row["stable"]:
+        lines.append(f"  RMS tangential position error {row['rms_position_m']:.4e} m")
+        lines.append(f"  RMS normal force error        {row['rms_force_N']:.4e} N")
+        lines.append(f"  RMS Euclidean position error  {row['rms_position_euclid_m']:.4e} m")
+    else:
+        lines.append(f"  diverged at t = {row['diverged_at_s']:.4g} s")
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_design(args) -> int:
+    try:
+        from rtverify.design import design_controller
+    except ImportError:
+        raise UsageError("argument command: 'design' is not yet available") from None
+    import numpy as np
+    options = {}
+    if args.delta is not None:
+        if args.controller != "pd":
+            raise UsageError("argument --delta: only applies to --controller pd")
+        options["delta_rad_s"] = args.delta
+    res = design_controller(args.controller, args.omega0, **options)
+    K = res.controller
+    payload = {
+        "controller": args.controller, "omega0_rad_s": args.omega0, "order": int(res.order),
+        "dimension": int(res.dimension), "rho": _json_float(res.rho),
+        "bandwidth_rad_s": _json_float(res.bandwidth_rad_s),
+        "achieved_norm": _json_float(getattr(res, "achieved_norm", None)),
+        "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
+        "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
+        "wall_s": _json_float(getattr(res, "wall_s", None)),
+    }
+    lines = [f"{args.controller} design at omega0 = {args.omega0:g} rad/s: order {res.order} "
+             f"per axis (dimension {res.dimension}), rho = {res.rho}, "
+             f"bandwidth = {res.bandwidth_rad_s:.6g} rad/s"]
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_certify(args) -> int:
+    try:
+        from rtverify.certify import certify_margin
+    except ImportError:
+        raise UsageError("argument command: 'certify' is not yet available") from None
+    res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
+    payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
+               "delta_rad_s": args.delta, "tau_max_s": _json_float(res.tau_max_s),
+               "crossing_rad_s": _json_float(getattr(res, "crossing_rad_s", None)),
+               "certified": bool(res.certified), "method": str(res.method),
+               "status": str(getattr(res, "status", ""))}
+    lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s: tau_max = "
+             f"{res.tau_max_s:.6g} s ({'certified' if res.certified else 'NOT certified'}, "
+             f"{res.method})"]
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_limit(args) -> int:
+    try:
+        from rtverify.certify import stability_limit
+    except ImportError:
+        raise UsageError("argument command: 'limit' is not yet available") from None
+    res = stability_limit(args.controller, args.tau_m, delta_rad_s=args.delta)
+    keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
+            "omega0_max_floquet_rad_s")
+    payload = {"controller": args.controller, "tau_m_s": args.tau_m, "delta_rad_s": args.delta,
+               **{k: _json_float(getattr(res, k, None)) for k in keys}}
+    lines = [f"{args.controller} at tau_m = {args.tau_m:g} s:"] + [
+        f"  {k} = {payload[k]}" for k in keys]
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    try:
+        from rtverify.study import reproduce
+    except ImportError:
+        raise UsageError("argument command: 'reproduce' is not yet available") from None
+    summary = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler)
+    payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
+    _emit(args, payload, [f"reproduced the study into {args.out}"])
+    return 0
+
+
+def cmd_refute(args) -> int:
+    try:
+        from rtverify.study import refute
+    except ImportError:
+        raise UsageError("argument command: 'refute' is not yet available") from None
+    summary = refute(args.out, jobs=args.jobs)
+    payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
+    _emit(args, payload, [json.dumps(payload, indent=2, default=_json_default)])
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``rtverify`` command."""
+    p = _Parser(prog="rtverify", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp, *, controller=True):
+        if controller:
+            sp.add_argument("--controller", required=True, choices=CONTROLLERS,
+                            help="force controller kind")
+        sp.add_argument("--json", action="store_true", help="print one JSON object")
+
+    s = sub.add_parser("simulate", help="simulate the hybrid closed loop for 2 s")
+    common(s)
+    s.add_argument("--omega0", required=True, type=_positive("--omega0"),
+                   help="design frequency (rad/s)")
+    s.add_argument("--tau-m", required=True, type=_positive("--tau-m"),
+                   help="drive time constant (s)")
+    s.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
+                   help="tame-differentiator pole of the PD (rad/s; inf = ideal PD)")
+    s.add_argument("--t-end", type=_positive("--t-end"), default=2.0, help="horizon (s)")
+    s.add_argument("--dt", type=_positive("--dt"), default=None, help="fixed step (s)")
+    s.add_argument("--theta2", type=_finite("--theta2"), default=10.0,
+                   help="theta2 (kg m), Table 1 value 10 by default")
+    s.set_defaults(func=cmd_simulate)
+
+    d = sub.add_parser("design", help="design a force controller")
+    common(d)
+    d.add_argument("--omega0", required=True, type=_positive("--omega0"))
+    d.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    d.set_defaults(func=cmd_design)
+
+    c = sub.add_parser("certify", help="certified drive-lag margin tau_max")
+    common(c)
+    c.add_argument("--omega0", required=True, type=_positive("--omega0"))
+    c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    c.set_defaults(func=cmd_certify)
+
+    lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant")
+    common(lim)
+    lim.add_argument("--tau-m", required=True, type=_positive("--tau-m"))
+    lim.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    lim.set_defaults(func=cmd_limit)
+
+    r = sub.add_parser("reproduce", help="reproduce the paper's study (figures, tables, PDF)")
+    common(r, controller=False)
+    r.add_argument("--out", default="out", help="output directory")
+    r.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    r.add_argument("--scheduler", default=None, help="dask.distributed scheduler address")
+    r.set_defaults(func=cmd_reproduce)
+
+    f = sub.add_parser("refute", help="the certified attempt to refute the paper's conclusion")
+    common(f, controller=False)
+    f.add_argument("--out", default="out/refute", help="output directory")
+    f.add_argument("--jobs", type=int, default=None)
+    f.set_defaults(func=cmd_refute)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``rtverify`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except UsageError as exc:
+        sys.stderr.write(f"rtverify {args.command}: error: {exc}\n")
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,43 @@
+"""The `rtverify` command: JSON contract and one-line errors with exit status 2."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rtverify.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "rtverify.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_simulate_json_contract(capsys):
+    assert main(["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025",
+                 "--delta", "1e5", "--t-end", "1.5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("stable", "rms_position_m", "rms_force_N", "rms_position_euclid_m", "wall_s"):
+        assert key in out
+    assert out["stable"] is True
+    assert 1.0 < out["rms_force_N"] < 5.0
+
+
+@pytest.mark.parametrize("args, name", [
+    (["simulate", "--controller", "pd", "--omega0", "-3", "--tau-m", "0.0025"], "--omega0"),
+    (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0"], "--tau-m"),
+    (["simulate", "--controller", "pd", "--omega0", "nan", "--tau-m", "0.0025"], "--omega0"),
+    (["simulate", "--controller", "pid", "--omega0", "400", "--tau-m", "0.0025"], "--controller"),
+    (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025",
+      "--theta2", "50"], "--theta2"),
+    (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025",
+      "--delta", "-1"], "--delta"),
+    (["simulate", "--controller", "pd", "--tau-m", "0.0025"], "--omega0"),
+])
+def test_bad_arguments_exit_2_with_one_line(args, name):
+    proc = run(*args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0], proc.stderr
+    assert proc.stdout == ""
