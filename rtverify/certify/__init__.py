@@ -1,2 +1,60 @@
 """Certified stability of the hybrid force loop against the drive lag (SPEC §6).
+
+Public API
+----------
+certify_margin, MarginResult
+    Certified lag margin τ_max of a controller over every configuration (CLI ``certify``).
+stability_limit, LimitResult
+    Largest stable ω0 at a τ_m: analytic, LMI, Floquet and simulated (CLI ``limit``).
+make_controller, DEFAULT_PD_DELTA_RAD_S, KINDS
+    Controllers by kind; the default PD tame-differentiator pole.
+lag_margin, LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
+pd_omega0_limit_closed_form, loop_polynomials, controller_polynomials, routh_unstable_count
+    Exact imaginary-axis crossings of p0(s) + τ p1(s), exact Routh / Sturm certification.
+omega0_limit_analytic, omega0_limit_lmi, omega0_limit_floquet, omega0_limit_simulated,
+simulated_instability
+    The individual routes to the ω0 limit.
+robust_stability_lmi, LmiStability
+    Parameter-dependent Lyapunov certificate over a τ_m interval and all configurations.
+floquet_multipliers, FloquetResult, reference_orbit
+    Monodromy of the periodic steady state of the nonlinear evaluation model.
+FrozenConfiguration, frozen_configuration, trajectory_configurations, kappa_range,
+kappa_rate_bound, frozen_loop_matrix, normal_axis_matrix, normal_axis_affine,
+closed_loop_rhs, ControllerBatch, held_reference_params, held_equilibrium, fd_jacobian,
+task_coordinates_transform
+    Linear loop models from the evaluation model and the nonlinear vector field they are
+    tested against.
 """
+
+from rtverify.certify._linear import (ControllerBatch, FrozenConfiguration, closed_loop_rhs,
+                                      fd_jacobian, frozen_configuration, frozen_loop_matrix,
+                                      held_equilibrium, held_reference_params, kappa_range,
+                                      kappa_rate_bound, normal_axis_affine, normal_axis_matrix,
+                                      task_coordinates_transform, trajectory_configurations)
+from rtverify.certify._margin import (LagMargin, controller_polynomials, lag_margin,
+                                      loop_polynomials, margin_over_kappa,
+                                      pd_lag_margin_closed_form, pd_omega0_limit_closed_form,
+                                      routh_unstable_count)
+from rtverify.certify._lmi import LmiStability, robust_stability_lmi
+from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
+from rtverify.certify._api import (DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
+                                   certify_margin, make_controller, omega0_limit_analytic,
+                                   omega0_limit_floquet, omega0_limit_lmi,
+                                   omega0_limit_simulated, simulated_instability,
+                                   stability_limit)
+
+__all__ = [
+    "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
+    "DEFAULT_PD_DELTA_RAD_S", "KINDS",
+    "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",
+    "pd_omega0_limit_closed_form", "loop_polynomials", "controller_polynomials",
+    "routh_unstable_count",
+    "omega0_limit_analytic", "omega0_limit_lmi", "omega0_limit_floquet",
+    "omega0_limit_simulated", "simulated_instability",
+    "robust_stability_lmi", "LmiStability",
+    "floquet_multipliers", "FloquetResult", "reference_orbit",
+    "FrozenConfiguration", "frozen_configuration", "trajectory_configurations", "kappa_range",
+    "kappa_rate_bound", "frozen_loop_matrix", "normal_axis_matrix", "normal_axis_affine",
+    "closed_loop_rhs", "ControllerBatch", "held_reference_params", "held_equilibrium",
+    "fd_jacobian", "task_coordinates_transform",
+]

@@ -52,7 +52,7 @@ class LmiStability:
     parameter_dependent : bool
         P affine in θ = 1/τ_m.
     min_margin : float
-        Smallest relative eigenvalue margin found by the re-check (> margin when certified).
+        Smallest slack −λ_max(AᵀP + PA) − eps/2 of the re-check (≥ 0 when certified).
     solver_status : str
     P0, P1, P2 : ndarray
         Lyapunov matrices in the scaled coordinates, P = P0 + θ̃ P1 + κ̃ P2 with
@@ -81,11 +81,11 @@ class LmiStability:
         return self.status == "certified"
 
     def verify(self, controller: ForceController, *, stiffness_N_per_m: float = 1.0e6,
-               margin: float = 1e-9) -> bool:
+               eps: float = 1e-5) -> bool:
         """Re-check the stored matrices against the model, without the solver.
 
-        Returns True iff every vertex LMI and the multiconvexity conditions hold with the
-        relative eigenvalue ``margin``.
+        Returns True iff every vertex LMI holds with half the strictness ``eps`` it was posed
+        with and the multiconvexity conditions hold (see ``_recheck``).
         """
         if self.P0 is None:
             return False
@@ -94,15 +94,33 @@ class LmiStability:
                                            self.scaling)
         ws = self.scaling[-1]
         rate = 0.0 if self.kappa_rate_1_s3 is None else self.kappa_rate_1_s3 / ws**3
-        return _recheck(verts, A1s, Aks, self.P0, self.P1, self.P2, rate, margin)[0]
+        return _recheck(verts, A1s, Aks, self.P0, self.P1, self.P2, rate, eps)[0]
+
+
+def _transformed(controller, k0, k1, Ke):
+    """A0(κ0), A1, A0(κ1) after the change of controller state z' = z − z_ss(e).
+
+    z_ss = −A_K⁻¹ B_K e is the static response of the controller; the new state carries only
+    the dynamic part, which removes the cancellation between the large feedthrough D_K e and
+    C_K z of a tame differentiator (δ = 10⁶ rad/s would otherwise put 10¹² next to 1 and make
+    the SDP fail). A similarity transform: stability and the certificate are unaffected.
+    """
+    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
+    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    n = controller.order
+    if n and np.linalg.cond(controller.A) < 1e12:
+        T = np.eye(3 + n)
+        T[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
+        Ti = np.linalg.inv(T)
+        A0a, A1, A0b = T @ A0a @ Ti, T @ A1 @ Ti, T @ A0b @ Ti
+    return A0a, A1, A0b
 
 
 def _scaled_vertices(controller, tau_interval, kappa_interval, Ke, scaling):
     """Vertices (θ/ω_s, D⁻¹ A D / ω_s) and the scaled θ-coefficient D⁻¹ A1 D."""
     k0, k1 = kappa_interval
     t_lo, t_hi = tau_interval
-    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
-    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    A0a, A1, A0b = _transformed(controller, k0, k1, Ke)
     d, ws = scaling[:-1], scaling[-1]
     Dm, Di = np.diag(d), np.diag(1.0 / d)
     verts = []
@@ -110,7 +128,7 @@ def _scaled_vertices(controller, tau_interval, kappa_interval, Ke, scaling):
         for kap, A0 in ((k0, A0a), (k1, A0b)):
             verts.append((t_ / ws, kap / ws**2, Di @ (A0 + t_ * A1) @ Dm / ws))
     Ak = np.zeros_like(A1)
-    Ak[2, 1] = -1.0
+    Ak[2, 1] = -1.0          # unchanged by the transform (it only mixes x_n into z)
     # A/ω_s = … + (θ/ω_s) A1s + (κ/ω_s²) Aks
     return verts, Di @ A1 @ Dm, Di @ Ak @ Dm * ws
 
@@ -119,41 +137,56 @@ def _scaling_for(controller, tau_interval, kappa_interval, Ke):
     k0, k1 = kappa_interval
     t_lo, t_hi = tau_interval
     th = [1.0 / t_hi, 1.0 / t_lo]
-    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
-    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    A0a, A1, A0b = _transformed(controller, k0, k1, Ke)
     ws = max(th)
     Amid = (0.5 * (A0a + A0b) + 0.5 * (th[0] + th[1]) * A1) / ws
     _, (d, _) = sla.matrix_balance(Amid, permute=False, separate=True)
     return np.r_[d, ws]
 
 
-def _recheck(verts, A1s, Aks, P0, P1, P2, rate, margin):
-    """Float re-check of every LMI block; returns (ok, smallest relative margin)."""
-    worst = math.inf
-    for th, kap, A in verts:
-        P = 0.5 * ((P0 + th * P1 + kap * P2) + (P0 + th * P1 + kap * P2).T)
-        sc = max(np.linalg.norm(P, 2), 1e-300)
-        worst = min(worst, np.linalg.eigvalsh(P)[0] / sc)
-        for r in ((-rate, rate) if rate else (0.0,)):
-            L = A.T @ P + P @ A + r * P2
-            L = 0.5 * (L + L.T)
-            worst = min(worst, -np.linalg.eigvalsh(L)[-1] / (sc * max(np.linalg.norm(A, 2), 1.0)))
-    for Pk, Ak in ((P1, A1s), (P2, Aks)):
+def _recheck(verts, A1s, Aks, P0, P1, P2, rate, eps):
+    """Float re-check of every LMI block, independent of the solver's report.
+
+    The Lyapunov expression L(θ, κ) is quadratic in θ and in κ separately, so on the box it
+    equals the multi-affine interpolation of its vertex values plus
+    (θ−θa)(θ−θb) Q_θ + (κ−κa)(κ−κb) Q_κ, Q_θ = A1ᵀP1 + P1A1, Q_κ = AκᵀP2 + P2Aκ. Hence
+    L ≺ 0 on the whole box if every vertex has slack −λ_max(L) ≥ eps/2 + Σ (Δ²/4) q with
+    q = max(0, −λ_min(Q)) — which tolerates the solver's tiny violations of Q ⪰ 0 soundly.
+    Also λ_min(P) ≥ 1/2 at the vertices, and eps/2 must exceed 100 u ‖A‖‖P‖ (u the unit
+    roundoff) so that rounding in the check itself cannot fake it.
+    Returns (ok, smallest vertex slack minus the required amount).
+    """
+    u = np.finfo(float).eps
+    ths = sorted({v[0] for v in verts})
+    kas = sorted({v[1] for v in verts})
+    need = 0.5 * eps
+    for Pk, Ak, vals in ((P1, A1s, ths), (P2, Aks, kas)):
         if np.any(Pk):
             Q = Ak.T @ Pk + Pk @ Ak
             Q = 0.5 * (Q + Q.T)
-            sc = max(np.linalg.norm(Q, 2), np.linalg.norm(Pk, 2), 1e-300)
-            if np.linalg.eigvalsh(Q)[0] / sc < -margin:               # ⪰ 0 (non-strict)
-                return False, worst
-    return worst > margin, worst
+            need += (vals[-1] - vals[0]) ** 2 / 4.0 * max(0.0, -np.linalg.eigvalsh(Q)[0])
+    worst = math.inf
+    ok = True
+    for th, kap, A in verts:
+        P = P0 + th * P1 + kap * P2
+        P = 0.5 * (P + P.T)
+        nP = np.linalg.norm(P, 2)
+        tol = 100 * u * max(np.linalg.norm(A, 2), 1.0) * nP
+        ok &= bool(np.linalg.eigvalsh(P)[0] >= 0.5) and 0.5 * eps > tol
+        for r in ((-rate, rate) if rate else (0.0,)):
+            L = A.T @ P + P @ A + r * P2
+            L = 0.5 * (L + L.T)
+            slack = -np.linalg.eigvalsh(L)[-1] - need
+            worst = min(worst, slack)
+            ok &= bool(slack >= 0)
+    return ok, worst
 
 
 def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[float, float],
                          kappa_interval_1_s2: tuple[float, float], *,
                          kappa_rate_1_s3: float | None = None,
                          stiffness_N_per_m: float = 1.0e6, parameter_dependent: bool = True,
-                         eps: float = 1e-7, margin: float = 1e-9,
-                         solver_options: dict | None = None) -> LmiStability:
+                         eps: float = 1e-5, solver_options: dict | None = None) -> LmiStability:
     """Certify the normal-axis loop for all τ_m in an interval and all configurations.
 
     Parameters
@@ -174,8 +207,6 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
         for time-varying τ_m).
     eps : float
         Strictness margin of the LMIs on the normalised data (P ⪰ I).
-    margin : float
-        Relative eigenvalue margin of the independent re-check.
     solver_options : dict, optional
         Passed to Clarabel through cvxpy (per call, never global).
 
@@ -246,7 +277,7 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
         return Z if V is None else 0.5 * (V.value + V.value.T)
 
     P0v, P1v, P2v = val(P0), val(P1), val(P2)
-    ok, worst = _recheck(verts, A1s, Aks, P0v, P1v, P2v, rate, margin)
+    ok, worst = _recheck(verts, A1s, Aks, P0v, P1v, P2v, rate, eps)
     return LmiStability("certified" if ok else "not_certified", min_margin=float(worst),
                         solver_status=sstat, P0=P0v, P1=P1v, P2=P2v,
                         wall_s=time.perf_counter() - t0, **common)

@@ -1,0 +1,515 @@
+"""Functions the CLI calls: ``certify_margin`` and ``stability_limit`` (SPEC §6, issue 5)."""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rtverify._validate import check_positive
+from rtverify.certify._floquet import floquet_multipliers
+from rtverify.certify._linear import kappa_range, kappa_rate_bound
+from rtverify.certify._lmi import robust_stability_lmi
+from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
+                                      pd_omega0_limit_closed_form)
+from rtverify.closedloop import ForceController, pd_controller
+from rtverify.model import StudyParams
+
+__all__ = ["DEFAULT_PD_DELTA_RAD_S", "KINDS", "MarginResult", "LimitResult", "make_controller",
+           "certify_margin", "stability_limit", "omega0_limit_analytic", "omega0_limit_lmi",
+           "omega0_limit_floquet", "omega0_limit_simulated", "simulated_instability"]
+
+#: Default pole of the PD's tame differentiator (rad/s): the reading "δ much larger, 10³
+#: [times], than the largest design frequency (≈ 10³ rad/s)". The literal δ = 10³ rad/s
+#: is unstable already at ω0 = 400 rad/s, τ_m = 1/400 s (see docs/certify.md).
+DEFAULT_PD_DELTA_RAD_S = 1.0e6
+
+KINDS = ("pd", "hinf", "h2")
+
+
+@functools.lru_cache(maxsize=512)
+def _design(kind: str, omega0: float, options: tuple) -> ForceController:
+    try:
+        from rtverify.design import design_controller
+    except ImportError as exc:  # pragma: no cover - depends on the design package landing
+        raise NotImplementedError(
+            f"controller kind {kind!r} needs rtverify.design.design_controller, which is not "
+            "available") from exc
+    res = design_controller(kind, omega0, **dict(options))
+    return res.force_controller
+
+
+def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = None,
+                    **design_options) -> ForceController:
+    """The force controller of a kind at a design frequency.
+
+    Parameters
+    ----------
+    kind : {"pd", "hinf", "h2"}
+    omega0_rad_s : float
+        Design frequency ω0 (rad/s).
+    delta_rad_s : float or None
+        PD only: tame-differentiator pole δ (rad/s), ``math.inf`` for the ideal PD;
+        None means ``DEFAULT_PD_DELTA_RAD_S``.
+    **design_options
+        Passed to ``rtverify.design.design_controller`` for H∞ / H2 (cached).
+
+    Returns
+    -------
+    ForceController
+    """
+    w0 = check_positive("omega0_rad_s", omega0_rad_s)
+    if kind == "pd":
+        if design_options:
+            raise TypeError(f"unexpected options for the PD controller: {sorted(design_options)}")
+        d = DEFAULT_PD_DELTA_RAD_S if delta_rad_s is None else delta_rad_s
+        return pd_controller(w0, d)
+    if kind not in KINDS:
+        raise ValueError(f"`kind` must be one of {KINDS}, got {kind!r}")
+    if delta_rad_s is not None:
+        raise ValueError("`delta_rad_s` applies to the PD controller only")
+    return _design(kind, float(w0), tuple(sorted(design_options.items())))
+
+
+@functools.lru_cache(maxsize=8)
+def _kappa(params: StudyParams) -> tuple[float, float, float]:
+    k0, k1 = kappa_range(params)
+    return k0, k1, kappa_rate_bound(params)
+
+
+# ----------------------------------------------------------------------------- margins
+@dataclass(frozen=True)
+class MarginResult:
+    """Certified lag margin of one controller over every configuration of the task.
+
+    Attributes
+    ----------
+    kind : str
+    omega0_rad_s : float
+    delta_rad_s : float or None
+        PD tame-differentiator pole used (None for H∞/H2).
+    tau_max_s : float
+        Largest τ_max: stable for all τ_m ∈ [0, τ_max) at every frozen configuration (s).
+    crossing_rad_s : float
+        Imaginary-axis crossing frequency at τ_max (rad/s).
+    certified : bool
+        The exact checks (Sturm count of the τ-resultant, exact Routh below/above) passed.
+    status : str
+        ``certified`` / ``not_certified`` / ``unstable_nominal``.
+    method : str
+        ``crossing+exact`` (general) — the PD closed form is reported alongside.
+    kappa_worst_1_s2 : float
+        κ' = K_e/m_n of the worst configuration (1/s²); m_n = K_e/κ'.
+    tau_max_best_s : float
+        τ_max at the most favourable configuration (s), for the spread along the circle.
+    tau_max_closed_form_s : float or None
+        PD only: the closed form at the worst configuration.
+    tau_max_no_lagged_compensation_s : float
+        The counterfactual without lag on the −Jᵀ F_e path (s).
+    wall_s : float
+    """
+
+    kind: str
+    omega0_rad_s: float
+    delta_rad_s: float | None
+    tau_max_s: float
+    crossing_rad_s: float
+    certified: bool
+    status: str
+    method: str
+    kappa_worst_1_s2: float
+    tau_max_best_s: float
+    tau_max_closed_form_s: float | None
+    tau_max_no_lagged_compensation_s: float
+    wall_s: float
+    checks: dict = field(default_factory=dict, repr=False)
+
+    def as_dict(self) -> dict:
+        """JSON-ready dict (inf/NaN become None)."""
+        def f(x):
+            return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+        return {"kind": self.kind, "omega0_rad_s": self.omega0_rad_s,
+                "delta_rad_s": f(self.delta_rad_s), "tau_max_s": f(self.tau_max_s),
+                "crossing_rad_s": f(self.crossing_rad_s), "certified": self.certified,
+                "status": self.status, "method": self.method,
+                "kappa_worst_1_s2": self.kappa_worst_1_s2,
+                "m_n_worst_kg": None, "tau_max_best_s": f(self.tau_max_best_s),
+                "tau_max_closed_form_s": f(self.tau_max_closed_form_s),
+                "tau_max_no_lagged_compensation_s": f(self.tau_max_no_lagged_compensation_s),
+                "wall_s": self.wall_s}
+
+
+def certify_margin(kind: str, omega0_rad_s: float, delta_rad_s: float | None = None, *,
+                   params: StudyParams | None = None, certify: bool = True,
+                   **design_options) -> MarginResult:
+    """Certified lag margin τ_max of a controller for every configuration along the circle.
+
+    Parameters
+    ----------
+    kind : {"pd", "hinf", "h2"}
+    omega0_rad_s : float
+        Design frequency ω0 (rad/s).
+    delta_rad_s : float or None
+        PD tame-differentiator pole (rad/s); None: ``DEFAULT_PD_DELTA_RAD_S``; ``inf``: ideal.
+    params : StudyParams, optional
+    certify : bool
+        Run the exact rational checks (default) or only the float crossing computation.
+    **design_options
+        For H∞ / H2.
+
+    Returns
+    -------
+    MarginResult
+    """
+    t0 = time.perf_counter()
+    params = StudyParams() if params is None else params
+    ctrl = make_controller(kind, omega0_rad_s, delta_rad_s, **design_options)
+    k0, k1, _ = _kappa(params)
+    worst, kap, taus = margin_over_kappa(ctrl, (k0, k1), certify=certify)
+    no_lag, _, _ = margin_over_kappa(ctrl, (k0, k0), lag_on_force_compensation=False,
+                                     certify=False, n_grid=1)
+    d = None
+    cf = None
+    if kind == "pd":
+        d = DEFAULT_PD_DELTA_RAD_S if delta_rad_s is None else float(delta_rad_s)
+        cf = pd_lag_margin_closed_form(float(omega0_rad_s), d, worst.kappa_1_s2)[0]
+    best = float(np.max(taus))
+    return MarginResult(kind=kind, omega0_rad_s=float(omega0_rad_s), delta_rad_s=d,
+                        tau_max_s=worst.tau_max_s, crossing_rad_s=worst.crossing_rad_s,
+                        certified=worst.certified, status=worst.status, method=worst.method,
+                        kappa_worst_1_s2=worst.kappa_1_s2, tau_max_best_s=best,
+                        tau_max_closed_form_s=cf,
+                        tau_max_no_lagged_compensation_s=no_lag.tau_max_s,
+                        wall_s=time.perf_counter() - t0, checks=dict(worst.checks))
+
+
+# ----------------------------------------------------------------------------- limits
+def _bisect(pred, lo: float, hi: float, rel_tol: float, max_iter: int = 60) -> float:
+    """Largest x in [lo, hi] with pred(x) True, assuming pred(lo) True, pred(hi) False."""
+    for _ in range(max_iter):
+        if hi - lo <= rel_tol * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        if pred(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def _bracket(pred, start: float, grow: float = 1.5, max_expand: int = 30) -> tuple[float, float]:
+    lo = hi = start
+    if pred(start):
+        for _ in range(max_expand):
+            hi = lo * grow
+            if not pred(hi):
+                return lo, hi
+            lo = hi
+        return lo, math.inf
+    for _ in range(max_expand):
+        lo = hi / grow
+        if pred(lo):
+            return lo, hi
+        hi = lo
+    return 0.0, hi
+
+
+def omega0_limit_analytic(kind: str, tau_m_s: float, delta_rad_s: float | None = None, *,
+                          params: StudyParams | None = None, rel_tol: float = 1e-6,
+                          lag_on_force_compensation: bool = True,
+                          **design_options) -> float:
+    """Largest ω0 (rad/s) whose design is stable at τ_m for every frozen configuration.
+
+    ω0 → design → lag margin at the worst configuration; bisection on τ_max(ω0) > τ_m after
+    bracketing from ω0 = 1/τ_m. For the ideal PD the closed form 1/τ + √(1/τ² + κ_min)
+    is returned directly.
+    """
+    params = StudyParams() if params is None else params
+    tau = check_positive("tau_m_s", tau_m_s)
+    k0, k1, _ = _kappa(params)
+    if kind == "pd" and delta_rad_s is not None and math.isinf(delta_rad_s):
+        return pd_omega0_limit_closed_form(tau, k0, lag_on_force_compensation=lag_on_force_compensation)
+
+    def ok(w):
+        ctrl = make_controller(kind, w, delta_rad_s, **design_options)
+        kint = (k0, k1) if lag_on_force_compensation else (k0, k0)
+        m, _, _ = margin_over_kappa(ctrl, kint, certify=False,
+                                    lag_on_force_compensation=lag_on_force_compensation,
+                                    n_grid=9 if lag_on_force_compensation else 1)
+        return m.tau_max_s > tau
+
+    lo, hi = _bracket(ok, 1.0 / tau)
+    if not math.isfinite(hi):
+        return math.inf
+    if lo == 0.0:
+        return 0.0
+    return _bisect(ok, lo, hi, rel_tol)
+
+
+def omega0_limit_lmi(kind: str, tau_m_s: float, delta_rad_s: float | None = None, *,
+                     params: StudyParams | None = None, tau_lo_s: float | None = None,
+                     rate_bounded: bool = True, rel_tol: float = 2e-3,
+                     omega0_upper_rad_s: float | None = None, **design_options) -> float:
+    """Largest ω0 (rad/s) with an LMI certificate over τ ∈ [τ_lo, τ_m] and every configuration.
+
+    τ_lo defaults to min(1/800, τ_m) (the paper's range). The certificate is the
+    parameter-dependent Lyapunov function of ``robust_stability_lmi`` (rate-bounded
+    configuration variation by default; ``rate_bounded=False``: arbitrary variation).
+    The analytic limit bounds it from above (a frozen vertex must be stable), so the
+    bisection runs on [ω_an/4, ω_an].
+    """
+    params = StudyParams() if params is None else params
+    tau = check_positive("tau_m_s", tau_m_s)
+    k0, k1, rate = _kappa(params)
+    lo_tau = min(1.0 / 800.0, tau) if tau_lo_s is None else float(tau_lo_s)
+    hi = omega0_upper_rad_s or omega0_limit_analytic(kind, tau, delta_rad_s, params=params,
+                                                     rel_tol=1e-4, **design_options)
+
+    def ok(w):
+        ctrl = make_controller(kind, w, delta_rad_s, **design_options)
+        r = robust_stability_lmi(ctrl, (lo_tau, tau), (k0, k1),
+                                 kappa_rate_1_s3=rate if rate_bounded else None,
+                                 stiffness_N_per_m=params.environment.stiffness_N_per_m)
+        return r.certified
+
+    lo = hi / 4.0
+    if not ok(lo):
+        return math.nan
+    if ok(hi):
+        return hi
+    return _bisect(ok, lo, hi, rel_tol)
+
+
+def omega0_limit_floquet(kind: str, tau_m_s: float, delta_rad_s: float | None = None, *,
+                         params: StudyParams | None = None, bracket: tuple | None = None,
+                         n_grid: int = 8, n_rounds: int = 3, n_steps: int = 400,
+                         **design_options) -> tuple[float, dict]:
+    """Largest ω0 (rad/s) with the periodic orbit locally stable (all |μ| < 1), batched.
+
+    Each round evaluates ``n_grid`` ω0 values at once in one Floquet batch and narrows
+    the bracket to the grid cell where the spectral radius crosses 1; the limit is the
+    log-linear interpolation of ρ(ω0) = 1 in the last cell.
+
+    Returns
+    -------
+    omega0_max : float
+    info : dict
+        ``grid_rad_s``, ``spectral_radius`` of the last round, ``wall_s``.
+    """
+    t0 = time.perf_counter()
+    params = StudyParams() if params is None else params
+    tau = check_positive("tau_m_s", tau_m_s)
+    if bracket is None:
+        an = omega0_limit_analytic(kind, tau, delta_rad_s, params=params, rel_tol=1e-4,
+                                   **design_options)
+        bracket = (0.8 * an, 1.3 * an)
+    lo, hi = bracket
+    grid = rad = None
+    for _ in range(n_rounds):
+        grid = np.linspace(lo, hi, n_grid)
+        ctrls = [make_controller(kind, float(w), delta_rad_s, **design_options) for w in grid]
+        res = floquet_multipliers(ctrls, tau, params, n_steps=n_steps, newton_iterations=3)
+        rad = res.spectral_radius
+        stable = rad < 1.0
+        if stable.all():
+            lo, hi = hi, hi + (hi - lo)
+            continue
+        if not stable.any():
+            lo, hi = max(lo - (hi - lo), 0.5 * lo), lo
+            continue
+        k = int(np.argmin(stable)) - 1          # last stable before the first unstable
+        if k < 0:
+            lo, hi = max(lo - (hi - lo), 0.5 * lo), lo
+            continue
+        lo, hi = float(grid[k]), float(grid[k + 1])
+    info = {"grid_rad_s": grid, "spectral_radius": rad, "wall_s": time.perf_counter() - t0}
+    r0, r1 = np.interp([lo, hi], grid, rad) if rad is not None else (np.nan, np.nan)
+    if np.isfinite(r0) and np.isfinite(r1) and r0 > 0 and r1 > 1 > r0:
+        w = lo + (hi - lo) * (0 - math.log(r0)) / (math.log(r1) - math.log(r0))
+    else:
+        w = lo
+    return float(w), info
+
+
+def simulated_instability(result, *, floor_N: float = 1e-3, growth: float = 1.0) -> np.ndarray:
+    """Instability verdict per scenario of a ``simulate`` batch with recorded errors.
+
+    A run is unstable if it diverged (non-finite state or error beyond the thresholds of
+    ``SimulationOptions``), if contact was lost, or if the deviation from periodicity grows:
+    with D(t) = |e_F(t) − e_F(t − 1 s)| over the last second (the steady state is 1-periodic),
+    max D over the second half of that second exceeds ``growth`` × max D over its first half
+    and ``floor_N``. A stable loop's D decays with its slowest transient; a growing
+    oscillation makes it grow.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        From ``simulate`` with ``record_stride`` set and t_end ≥ 2 s.
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    tr = result.trajectories
+    if tr is None:
+        raise ValueError("`result` must carry recorded trajectories (set `record_stride`)")
+    t = tr["t_s"]
+    e = tr["e_force_N"]
+    t_end = t[-1]
+    i1 = np.searchsorted(t, t_end - 1.0 - 1e-9)
+    lag = np.searchsorted(t, t[i1] + 1.0 - 1e-9) - i1
+    idx = np.arange(i1, t.size)
+    idx = idx[idx - lag >= 0]
+    D = np.abs(e[idx] - e[idx - lag])
+    half = idx.size // 2
+    d1 = np.nanmax(D[:half], axis=0)
+    d2 = np.nanmax(D[half:], axis=0)
+    grow = (d2 > growth * d1) & (d2 > floor_N)
+    return (~result.stable) | result.contact_lost | grow | ~np.isfinite(d2)
+
+
+def omega0_limit_simulated(cases, *, params: StudyParams | None = None, n_grid: int = 12,
+                           t_end_s: float = 2.0, dt_s: float | None = None) -> tuple[list, dict]:
+    """Simulated stability limits for several (kind, τ_m, δ, bracket) cases in one batch.
+
+    Parameters
+    ----------
+    cases : sequence of dict
+        Keys ``kind``, ``tau_m_s``, ``bracket`` (lo, hi) in rad/s, optional ``delta_rad_s``
+        and ``design_options``.
+    n_grid : int
+        ω0 values per case (all cases × grid are simulated as one batch).
+
+    Returns
+    -------
+    limits : list of float
+        Per case the largest grid ω0 judged stable below the first unstable one (NaN if
+        the first grid point is already unstable, the bracket top if none is).
+    info : dict
+        ``grid`` (per case), ``unstable`` (per case), ``wall_s``.
+    """
+    from rtverify.simulate import Scenario, SimulationOptions, simulate
+
+    t0 = time.perf_counter()
+    params = StudyParams() if params is None else params
+    scen, grids = [], []
+    for c in cases:
+        g = np.linspace(c["bracket"][0], c["bracket"][1], n_grid)
+        grids.append(g)
+        for w in g:
+            ctrl = make_controller(c["kind"], float(w), c.get("delta_rad_s"),
+                                   **c.get("design_options", {}))
+            scen.append(Scenario(ctrl, c["tau_m_s"], label=f"{c['kind']}:{w:.1f}"))
+    kw = {"t_end_s": t_end_s, "record_stride": 5}
+    if dt_s is not None:
+        kw["dt_s"] = dt_s
+    res = simulate(scen, params, SimulationOptions(**kw))
+    uns = simulated_instability(res).reshape(len(cases), n_grid)
+    limits = []
+    for g, u in zip(grids, uns):
+        if u[0]:
+            limits.append(math.nan)
+        elif not u.any():
+            limits.append(float(g[-1]))
+        else:
+            limits.append(float(g[int(np.argmax(u)) - 1]))
+    return limits, {"grid": grids, "unstable": uns, "wall_s": time.perf_counter() - t0}
+
+
+@dataclass(frozen=True)
+class LimitResult:
+    """Largest stable design frequency at a given τ_m by four routes (rad/s).
+
+    Attributes
+    ----------
+    kind : str
+    tau_m_s : float
+    delta_rad_s : float or None
+    omega0_max_analytic_rad_s : float
+        Frozen worst configuration, exact crossing (necessary for the time-varying loop).
+    omega0_max_lmi_rad_s : float
+        LMI certificate over τ ∈ [τ_lo, τ_m] and the rate-bounded configuration variation.
+    omega0_max_floquet_rad_s : float
+        Periodic orbit of the nonlinear evaluation model locally stable.
+    omega0_max_simulated_rad_s : float or None
+        Nonlinear simulation (2 s, instability criterion of ``simulated_instability``);
+        None when not requested.
+    omega0_max_no_lagged_compensation_rad_s : float
+        Analytic limit of the counterfactual model without lag on −Jᵀ F_e.
+    wall_s : float
+    """
+
+    kind: str
+    tau_m_s: float
+    delta_rad_s: float | None
+    omega0_max_analytic_rad_s: float
+    omega0_max_lmi_rad_s: float
+    omega0_max_floquet_rad_s: float
+    omega0_max_simulated_rad_s: float | None
+    omega0_max_no_lagged_compensation_rad_s: float
+    wall_s: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready dict."""
+        def f(x):
+            return None if x is None or not math.isfinite(x) else float(x)
+        return {"kind": self.kind, "tau_m_s": self.tau_m_s, "delta_rad_s": f(self.delta_rad_s)
+                if self.delta_rad_s is not None else None,
+                "omega0_max_analytic_rad_s": f(self.omega0_max_analytic_rad_s),
+                "omega0_max_lmi_rad_s": f(self.omega0_max_lmi_rad_s),
+                "omega0_max_floquet_rad_s": f(self.omega0_max_floquet_rad_s),
+                "omega0_max_simulated_rad_s": f(self.omega0_max_simulated_rad_s),
+                "omega0_max_no_lagged_compensation_rad_s":
+                    f(self.omega0_max_no_lagged_compensation_rad_s),
+                "wall_s": self.wall_s}
+
+
+def stability_limit(kind: str, tau_m_s: float, delta_rad_s: float | None = None, *,
+                    params: StudyParams | None = None, simulate: bool = True,
+                    **design_options) -> LimitResult:
+    """Largest ω0 stable at τ_m, by the analytic, LMI, Floquet and simulation routes.
+
+    Parameters
+    ----------
+    kind : {"pd", "hinf", "h2"}
+    tau_m_s : float
+        Drive time constant τ_m (s).
+    delta_rad_s : float or None
+        PD only (None: ``DEFAULT_PD_DELTA_RAD_S``).
+    params : StudyParams, optional
+    simulate : bool
+        Run the simulated bisection (≈ 10–20 s); False leaves it None.
+    **design_options
+        For H∞ / H2.
+
+    Returns
+    -------
+    LimitResult
+    """
+    t0 = time.perf_counter()
+    params = StudyParams() if params is None else params
+    tau = check_positive("tau_m_s", tau_m_s)
+    if kind == "pd" and delta_rad_s is None:
+        delta_rad_s = DEFAULT_PD_DELTA_RAD_S
+    an = omega0_limit_analytic(kind, tau, delta_rad_s, params=params, **design_options)
+    nolag = omega0_limit_analytic(kind, tau, delta_rad_s, params=params,
+                                  lag_on_force_compensation=False, **design_options)
+    lmi = omega0_limit_lmi(kind, tau, delta_rad_s, params=params, omega0_upper_rad_s=an,
+                           **design_options)
+    fl, _ = omega0_limit_floquet(kind, tau, delta_rad_s, params=params,
+                                 bracket=(0.8 * an, 1.3 * an), **design_options)
+    sim = None
+    if simulate:
+        lims, _ = omega0_limit_simulated(
+            [{"kind": kind, "tau_m_s": tau, "delta_rad_s": delta_rad_s,
+              "design_options": design_options, "bracket": (0.9 * fl, 1.1 * fl)}],
+            params=params, n_grid=21)
+        sim = lims[0]
+    return LimitResult(kind=kind, tau_m_s=tau, delta_rad_s=delta_rad_s,
+                       omega0_max_analytic_rad_s=an, omega0_max_lmi_rad_s=lmi,
+                       omega0_max_floquet_rad_s=fl, omega0_max_simulated_rad_s=sim,
+                       omega0_max_no_lagged_compensation_rad_s=nolag,
+                       wall_s=time.perf_counter() - t0)
