@@ -261,7 +261,8 @@ def figure_stability_boundary(map_df: pd.DataFrame, certified: pd.DataFrame | No
     ----------
     map_df : DataFrame
         Stability-map sweep (``label``, ``controller``, ``omega0_rad_s``, ``tau_m_s``,
-        ``status``).
+        ``status``, optionally ``contact_lost``: bounded runs that lost contact are drawn
+        as triangles).
     certified : DataFrame, optional
         ``label``, ``controller``, ``omega0_rad_s``, ``tau_max_s`` (certified margin; the
         loop is stable for τ_m < τ_max). Omitted when the certify module is unavailable.
@@ -275,8 +276,13 @@ def figure_stability_boundary(map_df: pd.DataFrame, certified: pd.DataFrame | No
         kind = g["controller"].iloc[0]
         st = style_for(kind, label)
         ok = g["status"] == "stable"
-        ax.scatter(g["omega0_rad_s"][ok], g["tau_m_s"][ok] * 1e3, s=14, marker="o",
+        lost = ok & g["contact_lost"].astype(bool) if "contact_lost" in g else ok & False
+        keep = ok & ~lost
+        ax.scatter(g["omega0_rad_s"][keep], g["tau_m_s"][keep] * 1e3, s=14, marker="o",
                    facecolors="none", edgecolors=st["color"], label="simulated stable")
+        if lost.any():
+            ax.scatter(g["omega0_rad_s"][lost], g["tau_m_s"][lost] * 1e3, s=18, marker="^",
+                       color="orange", label="bounded, contact lost")
         ax.scatter(g["omega0_rad_s"][~ok], g["tau_m_s"][~ok] * 1e3, s=16, marker="x",
                    color="k", label="simulated unstable")
         if certified is not None and len(certified):

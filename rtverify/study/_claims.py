@@ -136,9 +136,8 @@ def _limit(om, labels, cert):
         ok = bool(len(above)) and bool((above["status"] == "unstable").all()) and \
             bool((g[g["omega0_rad_s"] <= 800.0]["status"] == "stable").all())
         agrees[v] = ok
-        s = (f"{labels.get(v, v)}: largest simulated stable ω0 = {last:g}, first unstable = "
-             + (f"{first_un:g}" if np.isfinite(first_un) else "none")
-             + " rad/s")
+        s = (f"{labels.get(v, v)}: largest simulated stable ω0 = {last:g} rad/s, first unstable "
+             + (f"{first_un:g} rad/s" if np.isfinite(first_un) else "none on the grid"))
         big = g[(g["status"] == "stable") & (g["omega0_rad_s"] > 800.0)]["rms_force_N"]
         if len(big):
             s += f" (RMS force above 800 rad/s up to {float(big.max()):.3g} N)"

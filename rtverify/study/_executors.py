@@ -70,7 +70,7 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
         try:
             futures = [client.submit(fn, it, *args, pure=False) for it in items]
             index = {f.key: i for i, f in enumerate(futures)}
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, loop=client.loop):
                 yield index[fut.key], fut.result()
         finally:
             if own:
