@@ -27,12 +27,13 @@ from rtverify._validate import check_finite, check_positive
 
 __all__ = ["MixedSensitivityWeights", "alpha3_for", "DEFAULT_W2_REL", "DEFAULT_EPS_REL"]
 
-#: W2 · ω0² (dimensionless).  Small against K S (|K S| ≲ 10 ω0² in the band): ρ and K(jω) change
-#: < 0.1 % over a decade around it (tests/rtverify/design, docs/design.md).
+#: W2 · ω0² (dimensionless). Small against |K S| in the band; it fixes the H∞ controller's
+#: roll-off pole at ≈ ω0 / (α3 · w2_rel) ≈ 5.4·10³ ω0 (docs/design.md).
 DEFAULT_W2_REL = 1e-4
 #: ε / ω0: right shift of the double integrator, 1/(s − ε)², needed by the Riccati/LMI synthesis
-#: (the integrator poles are otherwise invariant zeros of P21 on the imaginary axis).
-DEFAULT_EPS_REL = 1e-5
+#: (the integrator poles are otherwise invariant zeros of P21 on the imaginary axis). Smaller values
+#: make the double-precision Riccati solution lose the slow (≈ ε) closed-loop poles; see docs/design.md.
+DEFAULT_EPS_REL = 1e-4
 
 
 def _check_int_choice(name: str, value, allowed: tuple[int, ...]) -> int:
@@ -184,7 +185,7 @@ class MixedSensitivityWeights:
         return control.tf([1.0], [1.0, -2.0 * eps, eps * eps])
 
     # --- generalized plant -------------------------------------------------------------
-    def plant(self, *, shifted: bool = True) -> control.StateSpace:
+    def plant(self, *, shifted: bool = True, strictly_proper_w1: bool = False) -> control.StateSpace:
         """Generalized plant P, inputs [w; u], outputs [z1; z2; z3; y] (augw convention).
 
         States: x1 = G u (position-like), x2 = ẋ1, then one state per first-order section of
@@ -196,15 +197,19 @@ class MixedSensitivityWeights:
         ----------
         shifted : bool
             Use 1/(s − ε)² (synthesis) instead of 1/s² (analysis). Default True.
+        strictly_proper_w1 : bool
+            Replace W1 by W1 − W1(∞) so that D11 = 0 (needed by a genuine H2 synthesis,
+            LMI_NOTES pitfall 7). Default False.
 
         Returns
         -------
         control.StateSpace
             2 + m1 states, 2 inputs, 4 outputs; nmeas = ncon = 1.
         """
-        return _plant_matrices(self, shifted)
+        return _plant_matrices(self, shifted, strictly_proper_w1)
 
-    def closed_loop(self, K, *, shifted: bool = False) -> control.StateSpace:
+    def closed_loop(self, K, *, shifted: bool = False, strictly_proper_w1: bool = False
+                    ) -> control.StateSpace:
         """Closed loop [W1 S; W2 K S; W3 T] (3 outputs, input w) with u = K y.
 
         Parameters
@@ -213,15 +218,18 @@ class MixedSensitivityWeights:
             SISO controller (units 1/s², input e, output u).
         shifted : bool
             Close around the shifted plant (default False: the true 1/s²).
+        strictly_proper_w1 : bool
+            Use W1 − W1(∞) instead of W1.
 
         Returns
         -------
         control.StateSpace
         """
-        return lft_lower_ss(self.plant(shifted=shifted), control.ss(K), 1, 1)
+        P = self.plant(shifted=shifted, strictly_proper_w1=strictly_proper_w1)
+        return lft_lower_ss(P, control.ss(K), 1, 1)
 
 
-def _plant_matrices(w: MixedSensitivityWeights, shifted: bool) -> control.StateSpace:
+def _plant_matrices(w: MixedSensitivityWeights, shifted: bool, sp_w1: bool) -> control.StateSpace:
     w0, w1, m1, m3 = w.omega0_rad_s, w.omega1_rad_s, w.m1, w.m3
     eps = w.eps_rad_s if shifted else 0.0
     n = 2 + m1
@@ -247,6 +255,9 @@ def _plant_matrices(w: MixedSensitivityWeights, shifted: bool) -> control.StateS
     C = np.zeros((4, n))
     D = np.zeros((4, 2))
     C[0], D[0, 0] = w.rho * row, w.rho * dw
+    if sp_w1:          # W1 e − W1(∞) e,  e = w − x1
+        C[0, 0] += w.rho * dw
+        D[0, 0] = 0.0
     D[1, 1] = w.w2
     # z3 = W3 G u: (s/w0 + 1)^m3 / alpha3 applied to x1, with s x1 = x2, s^2 x1 = x2'
     if m3 == 1:
