@@ -1,0 +1,66 @@
+"""Benchmark of the batched simulator against scipy's solve_ivp (issue 2).
+
+Runs the study grid of the paper — PD at 20 values of ω0 (50–1000 rad/s) × 7 values of τ_m
+(1/800 … 1/200 s), 140 two-second runs, in one batch — and, in the same run, one scenario of
+the grid with ``solve_ivp`` (LSODA, Python right-hand side, rtol 1e-8). Prints the wall time
+of the grid, the time per run, the speed-up per run against solve_ivp, the agreement of the
+RMS errors, and the peak memory.
+
+Usage: python experiments/bench_simulate.py [--dt 2e-4] [--skip-reference]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numpy as np
+
+from rtverify.closedloop import pd_controller
+from rtverify.simulate import Scenario, SimulationOptions, simulate
+from rtverify.simulate._reference import simulate_reference
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dt", type=float, default=2e-4, help="fixed step of the batched run (s)")
+    ap.add_argument("--delta-factor", type=float, default=1e3,
+                    help="tame-differentiator pole δ = factor·ω0 (rad/s per rad/s)")
+    ap.add_argument("--skip-reference", action="store_true", help="do not run solve_ivp")
+    args = ap.parse_args()
+
+    omega0 = np.linspace(50.0, 1000.0, 20)
+    tau_m = 1.0 / np.linspace(800.0, 200.0, 7)
+    scenarios = [Scenario(pd_controller(w, args.delta_factor * w), t, f"pd w0={w:g} tau={t:.5g}")
+                 for w in omega0 for t in tau_m]
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    res = simulate(scenarios, options=SimulationOptions(dt_s=args.dt))
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    n = len(scenarios)
+    per_run = res.wall_s / n
+    print(f"grid: {n} runs x 2 s, dt = {res.dt_s:g} s, delta = {args.delta_factor:g}*omega0")
+    print(f"  wall time of the grid      {res.wall_s:8.2f} s")
+    print(f"  time per run               {1e3 * per_run:8.2f} ms")
+    print(f"  stable runs                {int(res.stable.sum()):8d} / {n}")
+    print(f"  peak RSS                   {rss1 / 1024:8.1f} MiB (before the grid {rss0 / 1024:.1f} MiB)")
+    if args.skip_reference:
+        return
+    # the reference scenario: omega0 = 400 rad/s (index of the nearest grid point), tau_m = 1/400 s
+    i_w = int(np.argmin(np.abs(omega0 - 400.0)))
+    i_t = int(np.argmin(np.abs(tau_m - 1 / 400)))
+    k = i_w * len(tau_m) + i_t
+    sc = scenarios[k]
+    t0 = time.perf_counter()
+    ref = simulate_reference(sc, method="LSODA", rtol=1e-8, atol=1e-12)
+    wall_ref = time.perf_counter() - t0
+    print(f"reference: solve_ivp LSODA rtol 1e-8, {sc.label}")
+    print(f"  wall time                  {wall_ref:8.2f} s ({ref['nfev']} RHS evaluations)")
+    print(f"  speed-up per run           {wall_ref / per_run:8.0f} x")
+    for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m"):
+        a, b = getattr(res, key)[k], ref[key]
+        print(f"  {key:26s} batched {a:.6e}  solve_ivp {b:.6e}  rel. diff {abs(a - b) / abs(b):.1e}")
+
+
+if __name__ == "__main__":
+    main()
