@@ -278,8 +278,11 @@ def floquet_multipliers(controllers, tau_m_s, params: StudyParams | None = None,
         if np.all(np.isfinite(Mono[s_, :k, :k])):
             mu = np.linalg.eigvals(Mono[s_, :k, :k])
             mults[s_, :k] = mu[np.argsort(-np.abs(mu))]
-    finite = np.isfinite(mults[:, 0])
-    rad = np.where(finite, np.abs(np.where(finite[:, None], mults, 0)).max(axis=1), np.inf)
+    rad = np.full(S, np.inf)
+    for s_ in range(S):
+        k = 6 + batch.orders[s_]
+        if np.all(np.isfinite(mults[s_, :k])):
+            rad[s_] = float(np.max(np.abs(mults[s_, :k])))
     orbit = y_ref_grid[None] + eta
     env = params.environment
     x1 = orbit[..., 0] * np.cos(orbit[..., 1]) - env.center_m[0]

@@ -323,6 +323,9 @@ class ControllerBatch:
         for i, c in enumerate(ctrls):
             k = c.order
             A[i, :k, :k] = c.A; B[i, :k] = c.B; C[i, :k] = c.C
+            # padding states: decoupled (B = C = 0) and decaying, so that they neither act
+            # on the loop nor add a unit Floquet multiplier that makes I − M singular
+            A[i, np.arange(k, n), np.arange(k, n)] = -1.0
         return cls(A=A, B=B, C=C, D=np.array([c.D for c in ctrls]),
                    D_dot=np.array([c.D_dot for c in ctrls]), tau_m_s=tau,
                    orders=tuple(c.order for c in ctrls))

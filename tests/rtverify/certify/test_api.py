@@ -1,0 +1,55 @@
+"""CLI-facing functions: certify_margin, stability_limit and their consistency."""
+
+import math
+
+import pytest
+
+from rtverify.certify import (DEFAULT_PD_DELTA_RAD_S, certify_margin, make_controller,
+                              omega0_limit_analytic, stability_limit)
+
+
+def test_certify_margin_pd_default():
+    m = certify_margin("pd", 400.0)
+    assert m.certified and m.status == "certified" and m.delta_rad_s == DEFAULT_PD_DELTA_RAD_S
+    assert m.tau_max_s == pytest.approx(m.tau_max_closed_form_s, rel=1e-9)
+    assert 6.5e-3 < m.tau_max_s < 6.8e-3
+    assert m.tau_max_no_lagged_compensation_s < m.tau_max_s
+    d = m.as_dict()
+    assert d["certified"] is True and d["tau_max_best_s"] is None   # ∞ → None
+
+
+def test_literal_delta_is_unstable_at_nominal_lag():
+    m = certify_margin("pd", 400.0, 1e3)
+    assert m.certified and m.tau_max_s < 1 / 400
+
+
+def test_stability_limit_routes_are_ordered():
+    r = stability_limit("pd", 1 / 400, math.inf, simulate=False)
+    assert r.omega0_max_analytic_rad_s == pytest.approx(400 + math.sqrt(400**2 + 4.0e4), rel=1e-4)
+    assert r.omega0_max_no_lagged_compensation_rad_s == pytest.approx(800.0)
+    # certified (time-varying) ≤ frozen worst ≤ exact periodic-orbit limit
+    assert r.omega0_max_lmi_rad_s <= r.omega0_max_analytic_rad_s
+    assert r.omega0_max_lmi_rad_s > 0.95 * r.omega0_max_analytic_rad_s
+    assert r.omega0_max_analytic_rad_s < r.omega0_max_floquet_rad_s < 967.0
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="kind"):
+        make_controller("lqr", 400.0)
+    with pytest.raises(ValueError, match="omega0_rad_s"):
+        certify_margin("pd", -1.0)
+    with pytest.raises(ValueError, match="delta_rad_s"):
+        make_controller("hinf", 400.0, 1e6)
+    with pytest.raises(TypeError):
+        make_controller("pd", 400.0, foo=1)
+
+
+def test_analytic_limit_monotone_in_tau():
+    ws = [omega0_limit_analytic("pd", t, 1e6) for t in (1 / 800, 1 / 400, 1 / 200)]
+    assert ws[0] > ws[1] > ws[2]
+
+
+@pytest.mark.slow
+def test_stability_limit_with_simulation():
+    r = stability_limit("pd", 1 / 400, 1e6, simulate=True)
+    assert abs(r.omega0_max_simulated_rad_s - r.omega0_max_floquet_rad_s) < 0.03 * r.omega0_max_floquet_rad_s

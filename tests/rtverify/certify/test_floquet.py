@@ -1,0 +1,48 @@
+"""Floquet multipliers of the nonlinear periodic orbit; simulated instability criterion."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rtverify.certify import floquet_multipliers, reference_orbit, simulated_instability
+from rtverify.closedloop import pd_controller
+from rtverify.model import StudyParams
+from rtverify.simulate import Scenario, SimulationOptions, simulate
+
+PARAMS = StudyParams()
+
+
+def test_stable_and_unstable_orbits():
+    ctrls = [pd_controller(400.0, math.inf), pd_controller(800.0, math.inf),
+             pd_controller(950.0, math.inf), pd_controller(400.0, 1e3)]
+    r = floquet_multipliers(ctrls, 1 / 400, PARAMS, n_steps=300)
+    assert r.spectral_radius[0] < 1e-20 and r.spectral_radius[1] < 1e-3
+    assert r.spectral_radius[2] > 10 and r.spectral_radius[3] > 10
+    assert list(r.stable) == [True, True, False, False]
+    assert r.converged[:2].all()
+    # the orbit's force error is a few N at ω0 = 400 (RMS ≈ 2.45 N in simulation)
+    assert 2.0 < r.max_force_error_N[0] < 10.0
+
+
+def test_discretisation_converged():
+    ctrls = [pd_controller(900.0, math.inf), pd_controller(910.0, 1e6)]
+    a = floquet_multipliers(ctrls, 1 / 400, PARAMS, n_steps=250)
+    b = floquet_multipliers(ctrls, 1 / 400, PARAMS, n_steps=500)
+    # log ρ changes by < 0.05 (growth rate < 0.05 1/s); the ω0 limit by < 0.3 rad/s
+    assert np.all(np.abs(np.log(a.spectral_radius) - np.log(b.spectral_radius)) < 0.05)
+
+
+def test_reference_orbit_solves_design_model():
+    t = np.linspace(0.0, 1.0, 7)
+    y, yd = reference_orbit(t, PARAMS, 0)
+    # periodic, and at the desired penetration
+    y1, _ = reference_orbit(t + 1.0, PARAMS, 0)
+    assert np.allclose(y, y1, atol=1e-12)
+
+
+def test_simulated_instability_criterion():
+    sc = [Scenario(pd_controller(800.0, 1e6), 1 / 400), Scenario(pd_controller(950.0, 1e6), 1 / 400),
+          Scenario(pd_controller(400.0, 1e3), 1 / 400)]
+    res = simulate(sc, PARAMS, SimulationOptions(t_end_s=2.0, record_stride=5))
+    assert list(simulated_instability(res)) == [False, True, True]

@@ -1,0 +1,51 @@
+"""LMI robust stability: certificates, their independent re-check and refusals."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rtverify.certify import kappa_range, kappa_rate_bound, robust_stability_lmi
+from rtverify.closedloop import pd_controller
+
+KR = kappa_range()
+RATE = kappa_rate_bound()
+
+
+@pytest.mark.parametrize("delta", [1e6, math.inf])
+def test_certified_over_tau_interval_and_configurations(delta):
+    c = pd_controller(400.0, delta)
+    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
+    assert r.status == "certified" and r.verify(c)
+    r2 = robust_stability_lmi(c, (1 / 800, 1 / 400), KR)           # arbitrary variation
+    assert r2.status == "certified" and r2.verify(c)
+    assert r.wall_s < 5
+
+
+def test_refused_for_unstable_configuration():
+    # literal δ = 10³ rad/s is unstable at ω0 = 400, τ_m = 1/400 (τ_max ≈ 1.7 ms)
+    c = pd_controller(400.0, 1e3)
+    r = robust_stability_lmi(c, (1 / 400, 1 / 400), KR, kappa_rate_1_s3=RATE)
+    assert r.status in ("infeasible", "not_certified", "solver_failed")
+    assert not r.certified
+    # ideal PD beyond the frozen limit 1/τ + √(1/τ² + κ_min) ≈ 847 rad/s
+    r = robust_stability_lmi(pd_controller(880.0, math.inf), (1 / 400, 1 / 400), KR,
+                             kappa_rate_1_s3=RATE)
+    assert not r.certified
+
+
+def test_tampered_certificate_fails_verify():
+    c = pd_controller(400.0, math.inf)
+    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
+    assert r.verify(c)
+    from dataclasses import replace
+    bad = replace(r, P0=-r.P0)
+    assert not bad.verify(c)
+    # the same matrices do not certify a controller beyond the limit
+    assert not r.verify(pd_controller(900.0, math.inf))
+
+
+def test_arbitrary_variation_is_more_conservative():
+    c = pd_controller(800.0, math.inf)
+    assert not robust_stability_lmi(c, (1 / 400, 1 / 400), KR).certified
+    assert robust_stability_lmi(c, (1 / 400, 1 / 400), KR, kappa_rate_1_s3=RATE).certified
