@@ -201,14 +201,17 @@ def max_rho(weights: MixedSensitivityWeights, *, route: str = "riccati", scaled:
     W = weights.scaled() if scaled else weights
     hi = 2.0**W.m1  # condition (i): γ = 1 > W1(∞) = ρ / 2^m1
     if route == "lmi":
+        from lmi.plant import GeneralizedPlant
         from lmi.synthesis import maximize_parameter
 
-        res = maximize_parameter(lambda r: W.with_(rho=r).plant(), 1e-3, hi * (1 - 1e-9),
-                                 gamma=1.0, rtol=max(rtol, 1e-4), **(
-                                     {"solver_options": solver_options} if solver_options else {}))
-        val = float(res.value)
-        return RhoSearch(rho=val, rho_upper=float(getattr(res, "upper", math.nan)),
-                         iterations=int(getattr(res, "iterations", -1)), route="lmi", scaled=scaled)
+        kw = {"solver_options": solver_options} if solver_options else {}
+        res = maximize_parameter(lambda r: GeneralizedPlant(W.with_(rho=r).plant(), 1, 1, omega=1.0),
+                                 1e-2, hi * (1 - 1e-6), gamma=1.0, rtol=max(rtol, 1e-4), **kw)
+        if res.value is None:
+            raise RuntimeError(f"LMI rho search failed: {res.status}")
+        return RhoSearch(rho=float(res.value),
+                         rho_upper=math.nan if res.upper is None else float(res.upper),
+                         iterations=int(res.solves), route="lmi", scaled=scaled)
     if route != "riccati":
         raise ValueError(f"`route` must be 'riccati' or 'lmi', got {route!r}")
 
@@ -347,13 +350,16 @@ def design_hinf(omega0_rad_s: float, *, m1: int = 2, m3: int = 1, alpha3: float 
     if route == "lmi":
         from lmi.synthesis import hinf_synthesis
 
-        syn = hinf_synthesis(Wd.plant(), 1, 1, gamma=1.0, **(
-            {"solver_options": solver_options} if solver_options else {}))
-        details["lmi_status"] = str(syn.status)
+        kw = {"solver_options": solver_options} if solver_options else {}
+        syn = hinf_synthesis(Wd.plant(), 1, 1, gamma=1.0, omega=1.0, **kw)
+        details.update(lmi_status=str(syn.status), lmi_message=syn.message,
+                       lmi_gamma_closed_loop=syn.gamma_closed_loop)
+        if syn.controller is None:
+            raise RuntimeError(f"LMI H-infinity synthesis failed: {syn.status} {syn.message}")
         Kfull = control.ss(syn.controller)
         syn2 = hinf_synthesis(Ws.with_(rho=rs.rho * (1 - 2 * backoff)).plant(), 1, 1, gamma=1.0,
-                              **({"solver_options": solver_options} if solver_options else {}))
-        Kfull2 = control.ss(syn2.controller)
+                              omega=1.0, **kw)
+        Kfull2 = control.ss(syn2.controller) if syn2.controller is not None else Kfull
         method = "lmi_hinf_synthesis"
     else:
         Kfull = _central(Wd)
