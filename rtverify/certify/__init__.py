@@ -6,7 +6,7 @@ certify_margin, MarginResult
     Certified lag margin τ_max of a controller over every configuration (CLI ``certify``).
 stability_limit, LimitResult
     Largest stable ω0 at a τ_m: analytic, LMI, Floquet and simulated (CLI ``limit``).
-make_controller, DEFAULT_PD_DELTA_RAD_S, KINDS
+make_controller, DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS
     Controllers by kind; the default PD tame-differentiator pole.
 lag_margin, LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
 pd_omega0_limit_closed_form, loop_polynomials, controller_polynomials, routh_unstable_count
@@ -37,7 +37,7 @@ from rtverify.certify._margin import (LagMargin, controller_polynomials, lag_mar
                                       routh_unstable_count)
 from rtverify.certify._lmi import LmiStability, robust_stability_lmi
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
-from rtverify.certify._api import (DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
+from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
                                    certify_margin, make_controller, omega0_limit_analytic,
                                    omega0_limit_floquet, omega0_limit_lmi,
                                    omega0_limit_simulated, simulated_instability,
@@ -45,7 +45,7 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, M
 
 __all__ = [
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
-    "DEFAULT_PD_DELTA_RAD_S", "KINDS",
+    "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",
     "pd_omega0_limit_closed_form", "loop_polynomials", "controller_polynomials",
     "routh_unstable_count",

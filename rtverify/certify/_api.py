@@ -18,32 +18,49 @@ from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margi
 from rtverify.closedloop import ForceController, pd_controller
 from rtverify.model import StudyParams
 
-__all__ = ["DEFAULT_PD_DELTA_RAD_S", "KINDS", "MarginResult", "LimitResult", "make_controller",
+__all__ = ["DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS", "MarginResult", "LimitResult", "make_controller",
            "certify_margin", "stability_limit", "omega0_limit_analytic", "omega0_limit_lmi",
            "omega0_limit_floquet", "omega0_limit_simulated", "simulated_instability"]
 
-#: Default pole of the PD's tame differentiator (rad/s): the reading "δ much larger, 10³
-#: [times], than the largest design frequency (≈ 10³ rad/s)". The literal δ = 10³ rad/s
-#: is unstable already at ω0 = 400 rad/s, τ_m = 1/400 s (see docs/certify.md).
+#: Default tame-differentiator pole of the PD relative to ω0: δ = 10³ ω0 (the reading
+#: "δ much larger — 10³ times — than the design frequency", the same as
+#: ``rtverify.design.DEFAULT_DELTA_FACTOR``). The literal δ = 10³ rad/s is unstable already
+#: at ω0 = 400 rad/s, τ_m = 1/400 s (see docs/certify.md).
+DEFAULT_PD_DELTA_FACTOR = 1.0e3
+#: Kept for callers that want a fixed δ (rad/s); equivalent to the default at ω0 = 1000.
 DEFAULT_PD_DELTA_RAD_S = 1.0e6
 
 KINDS = ("pd", "hinf", "h2")
 
 
-@functools.lru_cache(maxsize=512)
-def _design(kind: str, omega0: float, options: tuple) -> ForceController:
+def _design_controller():
     try:
         from rtverify.design import design_controller
-    except ImportError as exc:  # pragma: no cover - depends on the design package landing
-        raise NotImplementedError(
-            f"controller kind {kind!r} needs rtverify.design.design_controller, which is not "
-            "available") from exc
-    res = design_controller(kind, omega0, **dict(options))
-    return res.force_controller
+    except ImportError as exc:  # pragma: no cover - depends on the design package
+        raise NotImplementedError("H∞ / H2 controllers need rtverify.design.design_controller"
+                                  ) from exc
+    return design_controller
 
 
-def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = None,
-                    **design_options) -> ForceController:
+@functools.lru_cache(maxsize=64)
+def _unit_design(kind: str, options: tuple) -> ForceController:
+    """The design at ω0 = 1 rad/s (the design package synthesises there anyway)."""
+    return _design_controller()(kind, 1.0, **dict(options)).force_controller
+
+
+@functools.lru_cache(maxsize=512)
+def _design(kind: str, omega0: float, options: tuple, exact: bool) -> ForceController:
+    """H∞/H2 design at ω0: K(s) = ω0² K̃(s/ω0) from the unit design (exact for these weights,
+    which scale with ω0; checked against a fresh design in the tests), or a fresh design."""
+    if exact:
+        return _design_controller()(kind, omega0, **dict(options)).force_controller
+    k = _unit_design(kind, options)
+    return ForceController(A=omega0 * k.A, B=omega0 * k.B, C=omega0**2 * k.C,
+                           D=omega0**2 * k.D, D_dot=omega0 * k.D_dot, name=k.name)
+
+
+def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = None, *,
+                    exact_design: bool = False, **design_options) -> ForceController:
     """The force controller of a kind at a design frequency.
 
     Parameters
@@ -53,7 +70,9 @@ def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = 
         Design frequency ω0 (rad/s).
     delta_rad_s : float or None
         PD only: tame-differentiator pole δ (rad/s), ``math.inf`` for the ideal PD;
-        None means ``DEFAULT_PD_DELTA_RAD_S``.
+        None means δ = ``DEFAULT_PD_DELTA_FACTOR`` · ω0.
+    exact_design : bool
+        H∞/H2: run the synthesis at this ω0 instead of rescaling the cached unit design.
     **design_options
         Passed to ``rtverify.design.design_controller`` for H∞ / H2 (cached).
 
@@ -65,13 +84,13 @@ def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = 
     if kind == "pd":
         if design_options:
             raise TypeError(f"unexpected options for the PD controller: {sorted(design_options)}")
-        d = DEFAULT_PD_DELTA_RAD_S if delta_rad_s is None else delta_rad_s
+        d = DEFAULT_PD_DELTA_FACTOR * w0 if delta_rad_s is None else delta_rad_s
         return pd_controller(w0, d)
     if kind not in KINDS:
         raise ValueError(f"`kind` must be one of {KINDS}, got {kind!r}")
     if delta_rad_s is not None:
         raise ValueError("`delta_rad_s` applies to the PD controller only")
-    return _design(kind, float(w0), tuple(sorted(design_options.items())))
+    return _design(kind, float(w0), tuple(sorted(design_options.items())), bool(exact_design))
 
 
 @functools.lru_cache(maxsize=8)
@@ -153,7 +172,8 @@ def certify_margin(kind: str, omega0_rad_s: float, delta_rad_s: float | None = N
     omega0_rad_s : float
         Design frequency ω0 (rad/s).
     delta_rad_s : float or None
-        PD tame-differentiator pole (rad/s); None: ``DEFAULT_PD_DELTA_RAD_S``; ``inf``: ideal.
+        PD tame-differentiator pole (rad/s); None: 10³ ω0 (``DEFAULT_PD_DELTA_FACTOR``);
+        ``inf``: ideal.
     params : StudyParams, optional
     certify : bool
         Run the exact rational checks (default) or only the float crossing computation.
@@ -174,7 +194,7 @@ def certify_margin(kind: str, omega0_rad_s: float, delta_rad_s: float | None = N
     d = None
     cf = None
     if kind == "pd":
-        d = DEFAULT_PD_DELTA_RAD_S if delta_rad_s is None else float(delta_rad_s)
+        d = DEFAULT_PD_DELTA_FACTOR * float(omega0_rad_s) if delta_rad_s is None else float(delta_rad_s)
         cf = pd_lag_margin_closed_form(float(omega0_rad_s), d, worst.kappa_1_s2)[0]
     best = float(np.max(taus))
     return MarginResult(kind=kind, omega0_rad_s=float(omega0_rad_s), delta_rad_s=d,
@@ -478,7 +498,7 @@ def stability_limit(kind: str, tau_m_s: float, delta_rad_s: float | None = None,
     tau_m_s : float
         Drive time constant τ_m (s).
     delta_rad_s : float or None
-        PD only (None: ``DEFAULT_PD_DELTA_RAD_S``).
+        PD only (None: δ = 10³ ω0 for each ω0 tried).
     params : StudyParams, optional
     simulate : bool
         Run the simulated bisection (≈ 10–20 s); False leaves it None.
@@ -492,8 +512,6 @@ def stability_limit(kind: str, tau_m_s: float, delta_rad_s: float | None = None,
     t0 = time.perf_counter()
     params = StudyParams() if params is None else params
     tau = check_positive("tau_m_s", tau_m_s)
-    if kind == "pd" and delta_rad_s is None:
-        delta_rad_s = DEFAULT_PD_DELTA_RAD_S
     an = omega0_limit_analytic(kind, tau, delta_rad_s, params=params, **design_options)
     nolag = omega0_limit_analytic(kind, tau, delta_rad_s, params=params,
                                   lag_on_force_compensation=False, **design_options)

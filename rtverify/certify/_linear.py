@@ -366,7 +366,7 @@ def closed_loop_rhs(t, y: np.ndarray, batch: ControllerBatch, params: StudyParam
     ndarray, shape (N, 6 + n)
     """
     q, qd, f, z = y[:, 0:2], y[:, 2:4], y[:, 4:6], y[:, 6:]
-    sig = loop_signals(t, q, qd, params)
+    sig = _signals(t, q, qd, params)
     v = (np.einsum("bi,bi->b", batch.C, z) + batch.D * sig.e_force_N
          + batch.D_dot * sig.e_force_rate_N_s)
     tau = sig.tau0 + sig.b * v[:, None]
@@ -379,6 +379,32 @@ def closed_loop_rhs(t, y: np.ndarray, batch: ControllerBatch, params: StudyParam
     fdot = (target - f) / batch.tau_m_s[:, None]
     zdot = np.einsum("bij,bj->bi", batch.A, z) + batch.B * sig.e_force_N[:, None]
     return np.concatenate([qd, qdd, fdot, zdot], axis=1)
+
+
+class _Sig:
+    __slots__ = ("e_force_N", "e_force_rate_N_s", "tau0", "b", "F_e_N")
+
+
+def _signals(t, q, qd, params):
+    """``loop_signals`` for rows at (possibly) different times, grouped by unique time."""
+    t = np.asarray(t, float)
+    if t.ndim == 0 or t.size == 1:
+        return loop_signals(float(t.reshape(-1)[0]), q, qd, params)
+    ts, inv = np.unique(t, return_inverse=True)
+    if ts.size == 1:
+        return loop_signals(float(ts[0]), q, qd, params)
+    N = q.shape[0]
+    out = _Sig()
+    out.e_force_N = np.empty(N); out.e_force_rate_N_s = np.empty(N)
+    out.tau0 = np.empty((N, 2)); out.b = np.empty((N, 2)); out.F_e_N = np.empty((N, 2))
+    order = np.argsort(inv, kind="stable")
+    bounds = np.searchsorted(inv[order], np.arange(ts.size + 1))
+    for k, tk in enumerate(ts):
+        rows = order[bounds[k]:bounds[k + 1]]
+        sg = loop_signals(float(tk), q[rows], qd[rows], params)
+        out.e_force_N[rows] = sg.e_force_N; out.e_force_rate_N_s[rows] = sg.e_force_rate_N_s
+        out.tau0[rows] = sg.tau0; out.b[rows] = sg.b; out.F_e_N[rows] = sg.F_e_N
+    return out
 
 
 def held_reference_params(psi_rad: float, params: StudyParams | None = None) -> StudyParams:

@@ -4,13 +4,13 @@ import math
 
 import pytest
 
-from rtverify.certify import (DEFAULT_PD_DELTA_RAD_S, certify_margin, make_controller,
+from rtverify.certify import (DEFAULT_PD_DELTA_FACTOR, certify_margin, make_controller,
                               omega0_limit_analytic, stability_limit)
 
 
 def test_certify_margin_pd_default():
     m = certify_margin("pd", 400.0)
-    assert m.certified and m.status == "certified" and m.delta_rad_s == DEFAULT_PD_DELTA_RAD_S
+    assert m.certified and m.status == "certified" and m.delta_rad_s == DEFAULT_PD_DELTA_FACTOR * 400.0
     assert m.tau_max_s == pytest.approx(m.tau_max_closed_form_s, rel=1e-9)
     assert 6.5e-3 < m.tau_max_s < 6.8e-3
     assert m.tau_max_no_lagged_compensation_s < m.tau_max_s
@@ -53,3 +53,19 @@ def test_analytic_limit_monotone_in_tau():
 def test_stability_limit_with_simulation():
     r = stability_limit("pd", 1 / 400, 1e6, simulate=True)
     assert abs(r.omega0_max_simulated_rad_s - r.omega0_max_floquet_rad_s) < 0.03 * r.omega0_max_floquet_rad_s
+
+
+@pytest.mark.parametrize("kind", ["hinf", "h2"])
+def test_rescaled_design_equals_fresh_design(kind):
+    import numpy as np
+    a = make_controller(kind, 640.0)
+    b = make_controller(kind, 640.0, exact_design=True)
+    w = np.logspace(0, 6, 60)
+    assert np.max(np.abs(a.frequency_response(w) - b.frequency_response(w))
+                  / np.abs(b.frequency_response(w))) < 1e-8
+
+
+@pytest.mark.parametrize("kind", ["hinf", "h2"])
+def test_margin_of_designed_controllers(kind):
+    m = certify_margin(kind, 400.0)
+    assert m.certified and 1e-3 < m.tau_max_s < 1e-2
