@@ -56,14 +56,3 @@ class HermiteStepper:
             Phi[i] = E[:n, :n]
             G[i] = E[:n, n:].T
         return cls(T=T, Phi=Phi, G=G)
-
-    def step(self, z0: np.ndarray, e0, de0, e1, de1) -> np.ndarray:
-        """Controller state after the step for Hermite input data (arrays of shape (N,))."""
-        T = self.T
-        slope = (e1 - e0) / T
-        c2 = 2.0 * (3.0 * slope - 2.0 * de0 - de1) / T          # e''(0)
-        c3 = 6.0 * (de0 + de1 - 2.0 * slope) / (T * T)          # e'''(0)
-        G = self.G
-        return (np.einsum("bij,bj->bi", self.Phi, z0)
-                + G[:, 0] * e0[:, None] + G[:, 1] * de0[:, None]
-                + G[:, 2] * c2[:, None] + G[:, 3] * c3[:, None])

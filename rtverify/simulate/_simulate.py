@@ -10,9 +10,11 @@ from typing import Sequence
 import numpy as np
 
 from rtverify._validate import check_positive
-from rtverify.closedloop import ForceController, loop_signals
+from rtverify.closedloop import ForceController
+from rtverify.closedloop._kernel import pack_params
 from rtverify.model import StudyParams, inverse_kinematics
 from rtverify.simulate._integrator import HermiteStepper
+from rtverify.simulate._kernel import run_batch
 
 __all__ = ["Scenario", "SimulationOptions", "SimulationResult", "simulate", "initial_state"]
 
@@ -195,8 +197,9 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     The mechanical state (q, q̇) and the drive forces f are integrated with the classical
     fixed-step Runge–Kutta method of order 4; the LTI force-controller states are stepped
     exactly (matrix exponential) with a cubic-Hermite model of the force-error input, built
-    from the exact force-error rate at the stage points (see ``_integrator``). Each
-    scenario is frozen at its last finite state when it diverges, so it cannot affect others.
+    from the exact force-error rate at the stage points (see ``_integrator``). The loop over
+    scenarios and steps is compiled (numba) and runs the scenarios in parallel threads. A
+    scenario stops at its last finite state when it diverges, so it cannot affect others.
 
     Parameters
     ----------
@@ -232,112 +235,31 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     half = HermiteStepper.build(A, B, h / 2)
     has_lag = np.array([s.tau_m_s is not None for s in scenarios])
     inv_tau = np.array([0.0 if s.tau_m_s is None else 1.0 / s.tau_m_s for s in scenarios])
-    lag2 = has_lag[:, None]
-    rob = params.robot
-
-    def derivative(sig, v, y):
-        q, qd, f = y[:, 0:2], y[:, 2:4], y[:, 4:6]
-        tau = sig.tau0 + sig.b * v[:, None]
-        f_eff = np.where(lag2, f, tau)
-        r, phi = q[:, 0], q[:, 1]
-        rd, phid = qd[:, 0], qd[:, 1]
-        c, s = np.cos(phi), np.sin(phi)
-        Fe1, Fe2 = sig.F_e_N[:, 0], sig.F_e_N[:, 1]
-        hc = rob.theta1_kg * r - rob.theta2_kg_m
-        h22 = rob.theta1_kg * r * r - 2.0 * rob.theta2_kg_m * r + rob.theta3_kg_m2
-        rdd = (f_eff[:, 0] + c * Fe1 + s * Fe2 + hc * phid * phid) / rob.theta1_kg
-        phidd = (f_eff[:, 1] + r * (c * Fe2 - s * Fe1) - 2.0 * hc * rd * phid) / h22
-        fdot = (tau - f) * inv_tau[:, None]
-        return np.concatenate([qd, rdd[:, None], phidd[:, None], fdot], axis=1)
-
-    def signals(t, y):
-        return loop_signals(t, y[:, 0:2], y[:, 2:4], params)
-
-    def output(z, sig):
-        return np.einsum("bi,bi->b", C, z) + D * sig.e_force_N + Dd * sig.e_force_rate_N_s
 
     q0, qd0 = initial_state(params)
-    y = np.zeros((N, 6))
-    y[:, 0:2] = q0
-    y[:, 2:4] = qd0
-    z = np.zeros((N, A.shape[1]))
-    sig = signals(0.0, y)
-    y[:, 4:6] = sig.tau0 + sig.b * output(z, sig)[:, None]   # drives at their steady value
-
-    alive = np.ones(N, bool)
+    y_init = np.zeros((N, 6))
+    y_init[:, 0:2] = q0
+    y_init[:, 2:4] = qd0
+    stride = opt.record_stride or 0
+    n_rec = n_steps // stride + 1 if stride else 1
+    rec_et = np.full((n_rec, N), np.nan)
+    rec_eF = np.full((n_rec, N), np.nan)
+    rec_x = np.full((n_rec, N, 2), np.nan)
+    metrics = np.zeros((N, 5))
     diverged_at = np.full(N, np.nan)
-    contact_lost = sig.penetration_m <= 0
-    acc = np.zeros((3, N))
-    mx = np.zeros((2, N))
+    contact_lost = np.zeros(N, dtype=np.bool_)
+    final = np.zeros((N, 6 + A.shape[1]))
+    run_batch(pack_params(params), n_steps, h, n_metric0, full.Phi, full.G, half.Phi, half.G,
+              C, D, Dd, has_lag, inv_tau, y_init, opt.max_position_error_m,
+              opt.max_force_error_N, stride, rec_et, rec_eF, rec_x,
+              metrics, diverged_at, contact_lost, final)
+    alive = np.isnan(diverged_at)
+    acc = metrics[:, :3].T
+    mx = metrics[:, 3:].T
     rec = None
-    if opt.record_stride:
-        n_rec = n_steps // opt.record_stride + 1
-        rec = {"t_s": np.empty(n_rec), "e_tangential_m": np.empty((n_rec, N)),
-               "e_force_N": np.empty((n_rec, N)), "x_m": np.empty((n_rec, N, 2))}
-
-    def record(k, t, sig, y):
-        if rec is None or k % opt.record_stride:
-            return
-        j = k // opt.record_stride
-        rec["t_s"][j] = t
-        rec["e_tangential_m"][j] = sig.e_tangential_m
-        rec["e_force_N"][j] = sig.e_force_N
-        r, phi = y[:, 0], y[:, 1]
-        rec["x_m"][j] = np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
-
-    def accumulate(k, sig):
-        if k < n_metric0:
-            return
-        w = 0.5 if k in (n_metric0, n_steps) else 1.0
-        et, eF = sig.e_tangential_m, sig.e_force_N
-        ep = sig.e_position_m
-        acc[0] += w * et * et
-        acc[1] += w * eF * eF
-        acc[2] += w * (ep[:, 0] ** 2 + ep[:, 1] ** 2)
-        np.maximum(mx[0], np.abs(et), out=mx[0])
-        np.maximum(mx[1], np.abs(eF), out=mx[1])
-
-    record(0, 0.0, sig, y)
-    accumulate(0, sig)
-    with np.errstate(all="ignore"):
-        for k in range(n_steps):
-            t = k * h
-            e1, de1 = sig.e_force_N, sig.e_force_rate_N_s
-            k1 = derivative(sig, output(z, sig), y)
-            Y = y + 0.5 * h * k1
-            s2 = signals(t + 0.5 * h, Y)
-            k2 = derivative(s2, output(half.step(z, e1, de1, s2.e_force_N, s2.e_force_rate_N_s), s2), Y)
-            Y = y + 0.5 * h * k2
-            s3 = signals(t + 0.5 * h, Y)
-            k3 = derivative(s3, output(half.step(z, e1, de1, s3.e_force_N, s3.e_force_rate_N_s), s3), Y)
-            Y = y + h * k3
-            s4 = signals(t + h, Y)
-            k4 = derivative(s4, output(full.step(z, e1, de1, s4.e_force_N, s4.e_force_rate_N_s), s4), Y)
-            y_new = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            s_new = signals(t + h, y_new)
-            z_new = full.step(z, e1, de1, s_new.e_force_N, s_new.e_force_rate_N_s)
-            ok = (np.isfinite(y_new).all(axis=1) & np.isfinite(z_new).all(axis=1)
-                  & (np.abs(s_new.e_tangential_m) <= opt.max_position_error_m)
-                  & (np.abs(s_new.e_force_N) <= opt.max_force_error_N)
-                  & np.isfinite(s_new.e_force_rate_N_s))
-            newly = alive & ~ok
-            if newly.any():
-                diverged_at[newly] = t + h
-                alive &= ok
-                keep = ~alive
-                y_new[keep] = y[keep]
-                z_new[keep] = z[keep]
-                s_new = signals(t + h, y_new)
-            elif not alive.all():
-                keep = ~alive
-                y_new[keep] = y[keep]
-                z_new[keep] = z[keep]
-            y, z, sig = y_new, z_new, s_new
-            contact_lost |= alive & (sig.penetration_m <= 0)
-            record(k + 1, t + h, sig, y)
-            accumulate(k + 1, sig)
-            if not alive.any():
-                break
+    if stride:
+        rec = {"t_s": np.arange(n_rec) * stride * h, "e_tangential_m": rec_et,
+               "e_force_N": rec_eF, "x_m": rec_x}
 
     window = (n_steps - n_metric0) * h
     rms = np.sqrt(acc * h / window) if window > 0 else np.full((3, N), np.nan)
@@ -351,5 +273,5 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         rms_position_euclid_m=rms[2] * nan,
         max_position_m=mx[0] * nan, max_force_N=mx[1] * nan,
         dt_s=h, wall_s=time.perf_counter() - wall0,
-        final_state=np.concatenate([y, z], axis=1), trajectories=rec,
+        final_state=final, trajectories=rec,
     )
