@@ -69,7 +69,7 @@ def compile_report(tex_dir: str | os.PathLike, main: str = "main.tex", *,
            main]
     env = dict(os.environ, SOURCE_DATE_EPOCH=os.environ.get("SOURCE_DATE_EPOCH", "0"))
     try:
-        proc = subprocess.run(cmd, cwd=tex_dir, capture_output=True, text=True,
+        proc = subprocess.run(cmd, cwd=tex_dir, capture_output=True, text=True, errors="replace",
                               timeout=timeout_s, env=env, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired as exc:
         return ReportBuild("failed", None, f"latexmk timed out after {timeout_s:g} s",

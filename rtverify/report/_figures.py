@@ -206,7 +206,8 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
                        mark_limit: float | None = None):
     """Figs. 9-12: an RMS metric against ω0 or τ_m, one line per controller variant.
 
-    Unstable scenarios are drawn as crosses on the lower axis edge (no RMS exists).
+    Unstable scenarios are drawn as crosses on the lower axis edge (no RMS exists); bounded
+    runs that lost contact with the disk are circled.
 
     Parameters
     ----------
@@ -225,6 +226,7 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     d = df[df["status"].isin(["stable", "unstable"])]
     unstable_x = []
+    lost_drawn = False
     for label, g in d.groupby("label", sort=False):
         g = g.sort_values(x)
         st = style_for(g["controller"].iloc[0], label)
@@ -232,6 +234,13 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
         ax.plot(g[x][ok], g[y][ok] * y_scale, label=label, color=st["color"],
                 marker=st["marker"], linestyle=st["linestyle"], markersize=4,
                 markerfacecolor=st["markerfacecolor"])
+        if "contact_lost" in g:
+            lost = ok & g["contact_lost"].astype(bool)
+            if lost.any():
+                ax.plot(g[x][lost], g[y][lost] * y_scale, linestyle="none", marker="o",
+                        markersize=9, markerfacecolor="none", markeredgecolor="0.4",
+                        label="contact lost" if not lost_drawn else None)
+                lost_drawn = True
         unstable_x.append((g[x][~ok], st))
     if logy:
         ax.set_yscale("log")

@@ -210,32 +210,34 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
 
     if certified is not None and len(certified):
         rows = []
+        sm = results[(results["sweep"] == "omega0")]
         for v, g in certified.groupby("variant", sort=False):
             g = g.sort_values("omega0_rad_s")
-            at = g[np.isclose(g["omega0_rad_s"], 400.0)]
-            good = g[g["tau_max_s"] > 1 / 400]["omega0_rad_s"]
+            at = g[g["exact"].astype(bool) & np.isclose(g["omega0_rad_s"], 400.0)]
+            st = sm[(sm["variant"] == v) & (sm["status"] == "stable")]["omega0_rad_s"]
+            un = sm[(sm["variant"] == v) & (sm["status"] == "unstable")]["omega0_rad_s"]
+            ok = g[np.isfinite(g["tau_max_s"].astype(float))]
             rows.append({"label": g["label"].iloc[0],
                          "tau400": float(at["tau_max_s"].iloc[0]) if len(at) else math.nan,
                          "cert400": bool(at["certified"].iloc[0]) if len(at) else False,
-                         "w_max": float(good.max()) if len(good) else math.nan})
-        sm = results[(results["sweep"] == "omega0")]
-        for r in rows:
-            v = [k for k, lab in labels.items() if lab == r["label"]]
-            st = sm[sm["variant"].isin(v) & (sm["status"] == "stable")]["omega0_rad_s"]
-            r["w_sim"] = float(st.max()) if len(st) else math.nan
-        step = np.diff(sorted(certified["omega0_rad_s"].unique()))
+                         "w_lim": float(g["omega0_limit_analytic_rad_s"].iloc[0]),
+                         "w_sim": float(st.max()) if len(st) else math.nan,
+                         "w_un": float(un.min()) if len(un) else math.nan,
+                         "note": "" if len(ok) else str(g["note"].iloc[0])[:60]})
         put("certified", latex_table(pd.DataFrame(rows), [
             Column("label", "controller", kind="text"),
-            Column("tau400", r"$\tau_{\max}$ at $\omega_0=400$", r"\milli\second", scale=1e3,
+            Column("tau400", r"$\tau_{\max}(\omega_0{=}400)$", r"\milli\second", scale=1e3,
                    digits=4),
-            Column("cert400", "certified", kind="bool"),
-            Column("w_max", r"certified $\omega_{0,\max}$ at $\tau_m=1/400$",
-                   r"\radian\per\second", digits=4),
-            Column("w_sim", r"simulated $\omega_{0,\max}$", r"\radian\per\second", digits=4),
-        ], caption="Certified lag margins and stability limits.", label="tab:certified",
-            note=(f"Certified limit on the certify grid (step {step.min():g} rad/s); simulated "
-                  "limit = largest stable $\\omega_0$ of the $\\omega_0$ sweep.")
-            if len(step) else None))
+            Column("cert400", "exact check", kind="bool"),
+            Column("w_lim", r"analytic $\omega_{0,\max}$", r"\radian\per\second", digits=4),
+            Column("w_sim", r"sim.\ last stable", r"\radian\per\second", digits=4),
+            Column("w_un", r"sim.\ first unstable", r"\radian\per\second", digits=4),
+        ], caption=r"Certified lag margin at $\omega_0 = \qty{400}{\radian\per\second}$ and "
+                   r"largest stable design frequency at $\tau_m = \qty{2.5}{\milli\second}$: "
+                   r"analytic (linearised evaluation loop, worst configuration) against the "
+                   r"nonlinear simulation ($\omega_0$ sweep grid).", label="tab:certified",
+            note="``exact check'': the exact rational certification of rtverify.certify "
+                 "passed. ``--'': not available or no such grid point."))
     else:
         note = "" if certified is None else certified.attrs.get("note", "")
         put("certified", "\\begin{table}[htbp]\\centering\\caption{Certified lag margins.}"

@@ -7,6 +7,7 @@ import os
 import shutil
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +36,8 @@ class ReproduceResult:
     ----------
     out_dir : Path
     stage_times_s : dict of str -> float
-        Wall-clock seconds per stage, in execution order.
+        Wall-clock seconds per stage, in execution order; keys starting with spaces are the
+        parts of an overlapped stage (not added to the total).
     results : DataFrame
         All sweep rows (``sweep`` and ``variant`` columns).
     claims : DataFrame
@@ -64,7 +66,8 @@ class ReproduceResult:
         rel = lambda p: os.path.relpath(p, self.out_dir)  # noqa: E731
         return {"out_dir": str(self.out_dir),
                 "stage_times_s": {k: round(v, 3) for k, v in self.stage_times_s.items()},
-                "total_s": round(sum(self.stage_times_s.values()), 3),
+                "total_s": round(sum(v for k, v in self.stage_times_s.items()
+                                     if not k.startswith(" ")), 3),
                 "report": None if self.report is None else
                 {"status": self.report.status, "message": self.report.message,
                  "pdf": None if self.report.pdf is None else rel(self.report.pdf)},
@@ -139,19 +142,36 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         w0 = cfg.time_response["omega0_rad_s"] if cfg.time_response else 400.0
         R.designs, ctrls = design_summary(cfg, w0)
         write_table(R.designs, res_dir / "designs")
-    with stage("sweeps"):
-        R.results = run_study(cfg, cache_dir=cache, jobs=jobs, scheduler=scheduler,
-                              progress=progress)
+    # The sweeps run in worker processes; the certified margins and the recorded time
+    # responses are computed meanwhile in this process (threads), so all cores stay busy.
+    side_times: dict = {}
+
+    def timed(name, fn, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            side_times[name] = time.perf_counter() - t0
+
+    with stage("sweeps+certify+time_response"):
+        with ThreadPoolExecutor(max_workers=2) as side:
+            f_cert = side.submit(timed, "certify", certified_margins, cfg)
+            f_tr = side.submit(timed, "time_response", time_response, time_response_specs(cfg),
+                               record_stride=(cfg.time_response or {}).get("record_stride", 10),
+                               cache_dir=cache)
+            t0 = time.perf_counter()
+            R.results = run_study(cfg, cache_dir=cache, jobs=jobs, scheduler=scheduler,
+                                  progress=progress)
+            side_times["sweeps"] = time.perf_counter() - t0
+            R.certified = f_cert.result()
+            responses = f_tr.result()
         write_table(R.results, res_dir / "sweeps")
         for name, g in R.results.groupby("sweep", sort=False):
             write_table(g, res_dir / f"sweep_{name}", parquet=False)
-    with stage("time_response"):
-        responses = time_response(time_response_specs(cfg),
-                                  record_stride=(cfg.time_response or {}).get("record_stride", 10),
-                                  cache_dir=cache)
-    with stage("certify"):
-        R.certified = certified_margins(cfg)
         write_table(R.certified, res_dir / "certified_margins")
+    for k in ("sweeps", "certify", "time_response"):
+        R.stage_times_s[f"  {k} (overlapped)"] = side_times.get(k, float("nan"))
+        log(f"[reproduce]   {k}: {side_times.get(k, float('nan')):.1f} s (overlapped)")
     with stage("claims"):
         R.claims = check_claims(R.results, R.designs, R.certified)
         write_table(R.claims, res_dir / "claims", parquet=False)

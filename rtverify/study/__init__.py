@@ -36,4 +36,24 @@ __all__ = [
     "atomic_write_text",
     "default_controller_factory", "evaluate_chunk", "Chunk", "ControllerUnavailable",
     "design_available",
+    "reproduce", "ReproduceResult", "check_claims", "CLAIMS", "run_study", "certified_margins",
+    "time_response", "TimeResponse",
 ]
+
+
+def __getattr__(name):
+    # ``reproduce`` lives in rtverify.report (it draws figures); exposed here lazily so that
+    # importing the study layer does not import matplotlib.
+    if name in ("reproduce", "ReproduceResult"):
+        from rtverify.report import _reproduce
+        return getattr(_reproduce, name)
+    if name in ("check_claims", "CLAIMS"):
+        from rtverify.study import _claims
+        return getattr(_claims, name)
+    if name in ("run_study", "certified_margins"):
+        from rtverify.study import _study
+        return getattr(_study, name)
+    if name in ("time_response", "TimeResponse"):
+        from rtverify.study import _timeresponse
+        return getattr(_timeresponse, name)
+    raise AttributeError(f"module 'rtverify.study' has no attribute {name!r}")

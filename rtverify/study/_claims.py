@@ -122,54 +122,73 @@ def _ranking(om, labels):
     return _row("ranking", text, verdict)
 
 
+def _works(g):
+    """Stable in simulation *and* contact with the disk kept (no bounded limit cycle)."""
+    lost = g["contact_lost"].astype(bool) if "contact_lost" in g else False
+    return (g["status"] == "stable") & ~lost
+
+
 def _limit(om, labels, cert):
     d = _ok(om[np.isclose(om["tau_m_s"], 1 / 400)])
     if d.empty:
         return _row("limit800", "no ω0 sweep at τ_m = 1/400 s", "not checked")
-    ev, agrees = [], {}
+    ev, lim = [], {}
     for v, g in d.groupby("variant", sort=False):
+        g = g.sort_values("omega0_rad_s")
+        works = _works(g)
+        # ignore the loose-control contact loss at the lowest ω0: take the last ω0 of the
+        # first contiguous working run that reaches the middle of the grid
+        w_ok = g["omega0_rad_s"][works]
+        fails_above = g[(~works) & (g["omega0_rad_s"] > (w_ok.min() if len(w_ok) else 0))]
+        first_fail = float(fails_above["omega0_rad_s"].min()) if len(fails_above) else math.nan
+        last_ok = (float(w_ok[w_ok < first_fail].max()) if np.isfinite(first_fail)
+                   else float(w_ok.max()) if len(w_ok) else math.nan)
         st = g[g["status"] == "stable"]["omega0_rad_s"]
-        un = g[g["status"] == "unstable"]["omega0_rad_s"]
-        last = float(st.max()) if len(st) else math.nan
-        first_un = float(un.min()) if len(un) else math.nan
-        above = g[g["omega0_rad_s"] > 800.0]
-        ok = bool(len(above)) and bool((above["status"] == "unstable").all()) and \
-            bool((g[g["omega0_rad_s"] <= 800.0]["status"] == "stable").all())
-        agrees[v] = ok
-        s = (f"{labels.get(v, v)}: largest simulated stable ω0 = {last:g} rad/s, first unstable "
-             + (f"{first_un:g} rad/s" if np.isfinite(first_un) else "none on the grid"))
-        big = g[(g["status"] == "stable") & (g["omega0_rad_s"] > 800.0)]["rms_force_N"]
-        if len(big):
-            s += f" (RMS force above 800 rad/s up to {float(big.max()):.3g} N)"
-        if cert is not None and len(cert):
-            c = cert[(cert["variant"] == v)].sort_values("omega0_rad_s")
-            c = c[np.isfinite(c["tau_max_s"].astype(float))]
+        s = (f"{labels.get(v, v)}: simulation keeps contact and converges up to ω0 = "
+             f"{last_ok:g} rad/s, fails from "
+             + (f"{first_fail:g} rad/s" if np.isfinite(first_fail) else "— (none on the grid)")
+             + f" (bounded runs up to {float(st.max()):g} rad/s)")
+        a = math.nan
+        if cert is not None and len(cert) and "omega0_limit_analytic_rad_s" in cert:
+            c = cert[cert["variant"] == v]
             if len(c):
-                good = c[c["tau_max_s"] > 1 / 400]["omega0_rad_s"]
-                s += (f"; certified stable at τ_m = 1/400 s up to ω0 = "
-                      f"{float(good.max()) if len(good) else 0:g} rad/s on the certify grid")
+                a = float(c["omega0_limit_analytic_rad_s"].iloc[0])
+                s += f"; analytic (certified, linearised) limit {a:.4g} rad/s"
+        lim[v] = (a, last_ok, first_fail)
         ev.append(s)
-    text = "; ".join(ev) + ". Grid step as in the configuration."
+    text = ("; ".join(ev) + ". 'Fails' = diverged or lost contact (bounded limit cycle with RMS "
+            "force errors of 10²–10³ N). The paper's grid is read as 100 rad/s steps, so its "
+            "claim means a limit in [800, 900) rad/s.")
     main = {k: _variants(d, k) for k in ("pd", "hinf", "h2")}
+    have = [main[k][0] for k in ("pd", "hinf", "h2") if main[k]]
+
+    def consistent(v):
+        a, _, _ = lim[v]
+        return np.isfinite(a) and 800.0 <= a < 900.0
+
     if not main["hinf"] or not main["h2"]:
         verdict = "not checked (H∞/H2 unavailable)"
-        pdv = main["pd"]
-        if len({agrees[v] for v in pdv}) > 1:
-            verdict += "; for PD it depends on reading δ"
-        return _row("limit800", text, verdict)
-    primary = [main["pd"][0], main["hinf"][0], main["h2"][0]]
-    vals = [agrees[v] for v in primary]
-    if all(vals):
-        verdict = "reproduced"
-    elif not any(vals):
-        verdict = "contradicted"
     else:
-        verdict = "partly: holds for " + ", ".join(labels.get(v, v) for v, a in
-                                                   zip(primary, vals) if a)
+        vals = [consistent(v) for v in have]
+        if not any(np.isfinite(lim[v][0]) for v in have):
+            verdict = "not checked (no certified limits)"
+        elif all(vals):
+            verdict = "reproduced (certified limits)"
+        elif not any(vals):
+            verdict = "contradicted"
+        else:
+            verdict = ("partly: the certified limit is in [800, 900) rad/s for "
+                       + ", ".join(labels.get(v, v) for v, ok in zip(have, vals) if ok)
+                       + "; not for " + ", ".join(f"{labels.get(v, v)} ({lim[v][0]:.0f})"
+                                                  for v, ok in zip(have, vals) if not ok))
+        sim_above = [labels.get(v, v) for v in have if np.isfinite(lim[v][1]) and lim[v][1] > 800]
+        if sim_above:
+            verdict += ("; the nonlinear simulation still works above 800 rad/s for "
+                        + ", ".join(sim_above))
     pdv = main["pd"]
-    if len({agrees[v] for v in pdv}) > 1:
+    if len(pdv) > 1 and len({consistent(v) for v in pdv}) > 1:
         verdict += "; for PD it depends on reading δ (" + ", ".join(
-            f"{labels.get(v, v)}: {'yes' if agrees[v] else 'no'}" for v in pdv) + ")"
+            f"{labels.get(v, v)}: {lim[v][0]:.0f}" for v in pdv) + " rad/s)"
     return _row("limit800", text, verdict)
 
 

@@ -4,7 +4,7 @@ Schema (every key optional unless marked; units in the names)::
 
     [study]                  name = "paper", description = "..."
     [simulation]             t_end_s = 2.0, dt_s = 1e-4, t_metric_start_s = 1.0
-    [run]                    chunk_size = 96
+    [run]                    chunk_size = 256
     [controllers.NAME]       kind = "pd" | "hinf" | "h2"   (required)
                              label = "PD"                  (display name)
                              any other key: a design option (delta_rad_s, m1, m3, ...)
@@ -310,7 +310,7 @@ def parse_config(raw: dict, *, source: str = "<config>") -> StudyConfig:
                           sim["t_metric_start_s"])
     run = _table(src, raw, "run", "run")
     _unknown(src, run, {"chunk_size"}, "run.")
-    chunk = _pos(src, "run.chunk_size", run.get("chunk_size", 96), integer=True)
+    chunk = _pos(src, "run.chunk_size", run.get("chunk_size", 256), integer=True)
 
     ctrl_raw = _table(src, raw, "controllers", "controllers")
     if not ctrl_raw:

@@ -51,52 +51,66 @@ def run_study(config: StudyConfig | str | os.PathLike, *, cache_dir=None, jobs: 
     return df
 
 
-def certified_margins(config: StudyConfig) -> pd.DataFrame:
-    """Certified lag margins τ_max(ω0) from ``rtverify.certify`` for the ``[certify]`` grid.
+def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
+                      limit_tau_m_s: float = 1.0 / 400.0) -> pd.DataFrame:
+    """Lag margins τ_max(ω0) from ``rtverify.certify`` for the ``[certify]`` grid.
+
+    The curve uses the float imaginary-axis-crossing computation (fast); at the ω0 values in
+    ``exact_at_rad_s`` the exact rational checks are run as well (``exact`` = True, and
+    ``certified`` is their verdict). The analytic ω0 limit at ``limit_tau_m_s`` is attached
+    to every row of a variant (``omega0_limit_analytic_rad_s``).
 
     Parameters
     ----------
     config : StudyConfig
-        Uses ``config.certify`` (controllers and ω0 axis).
+        Uses ``config.certify`` (controllers and ω0 axis) and the controllers' options.
+    exact_at_rad_s : sequence of float
+        Design frequencies (rad/s) with the exact certification.
+    limit_tau_m_s : float
+        Drive time constant (s) of the analytic ω0 limit.
 
     Returns
     -------
     pandas.DataFrame
         ``variant``, ``label``, ``controller``, ``omega0_rad_s``, ``delta_rad_s``,
-        ``tau_max_s``, ``certified``, ``note``; empty (with a ``note`` attribute in
-        ``df.attrs["note"]``) when the certify module is not available.
+        ``tau_max_s``, ``exact``, ``certified``, ``omega0_limit_analytic_rad_s``, ``note``;
+        empty with ``df.attrs["note"]`` saying why when the certify module is unavailable.
     """
     cols = ["variant", "label", "controller", "omega0_rad_s", "delta_rad_s", "tau_max_s",
-            "certified", "note"]
+            "exact", "certified", "omega0_limit_analytic_rad_s", "note"]
     if config.certify is None:
         df = pd.DataFrame(columns=cols)
         df.attrs["note"] = "no [certify] section in the configuration"
         return df
     try:
-        from rtverify.certify import certify_margin
+        from rtverify.certify import certify_margin, omega0_limit_analytic
     except ImportError as exc:
         df = pd.DataFrame(columns=cols)
-        df.attrs["note"] = f"rtverify.certify.certify_margin not available ({exc})"
+        df.attrs["note"] = f"rtverify.certify is not available ({exc})"
         return df
+    grid = sorted(set(config.certify["omega0_rad_s"]) | set(exact_at_rad_s))
     rows = []
     for name in config.certify["controllers"]:
         c = config.controllers[name]
         opts = dict(c.options)
-        delta = opts.get("delta_rad_s") if c.kind == "pd" else None
-        for w in config.certify["omega0_rad_s"]:
+        delta = opts.pop("delta_rad_s", None) if c.kind == "pd" else None
+        base = {"variant": name, "label": c.label, "controller": c.kind,
+                "delta_rad_s": math.nan if delta is None else float(delta)}
+        try:
+            w_lim = float(omega0_limit_analytic(c.kind, limit_tau_m_s, delta, **opts))
+        except Exception:
+            w_lim = math.nan
+        for w in grid:
+            exact = any(math.isclose(w, x) for x in exact_at_rad_s)
+            row = dict(base, omega0_rad_s=w, exact=exact, omega0_limit_analytic_rad_s=w_lim)
             try:
-                r = certify_margin(c.kind, w, delta_rad_s=delta)
-                rows.append({"variant": name, "label": c.label, "controller": c.kind,
-                             "omega0_rad_s": w,
-                             "delta_rad_s": math.nan if delta is None else float(delta),
-                             "tau_max_s": float(r.tau_max_s), "certified": bool(r.certified),
-                             "note": ""})
+                r = certify_margin(c.kind, w, delta, certify=exact, **opts)
+                row.update(tau_max_s=float(r.tau_max_s),
+                           certified=bool(r.certified) if exact else False, note="")
             except Exception as exc:  # record, don't abort the study
-                rows.append({"variant": name, "label": c.label, "controller": c.kind,
-                             "omega0_rad_s": w,
-                             "delta_rad_s": math.nan if delta is None else float(delta),
-                             "tau_max_s": math.nan, "certified": False,
-                             "note": f"{type(exc).__name__}: {exc}"[:200]})
+                row.update(tau_max_s=math.nan, certified=False,
+                           note=f"{type(exc).__name__}: {exc}"[:200])
+            rows.append(row)
     df = pd.DataFrame(rows, columns=cols)
     df.attrs["note"] = ""
     return df

@@ -24,7 +24,7 @@ SPEC_COLUMNS = ("label", "controller", "omega0_rad_s", "tau_m_s", "delta_rad_s",
                 "theta2_kg_m", "options", "t_end_s", "dt_s")
 
 #: Default largest number of scenarios simulated in one batch.
-DEFAULT_CHUNK_SIZE = 96
+DEFAULT_CHUNK_SIZE = 256
 
 
 def _order_key(spec: ScenarioSpec):
@@ -88,7 +88,8 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
     scheduler : str or dask.distributed.Client, optional
         Run the chunks on this Dask cluster instead of locally.
     chunk_size : int
-        Largest number of scenarios per simulation batch (default 96).
+        Largest number of scenarios per simulation batch (default 256: a batch's cost is
+        mostly per step, nearly independent of its size up to a few hundred).
     progress : bool
         Show a tqdm progress bar on stderr.
     description : str

@@ -1,0 +1,81 @@
+"""Claims check on synthetic tables: verdicts follow the evidence (and can go both ways)."""
+
+import math
+
+import pandas as pd
+
+from rtverify.study._claims import check_claims
+
+
+def rows(sweep, variant, kind, pts, **extra):
+    out = []
+    for w, tau, status, p, f in pts:
+        out.append(dict(sweep=sweep, variant=variant, label=variant, controller=kind,
+                        omega0_rad_s=w, tau_m_s=tau, theta2_kg_m=10.0, status=status,
+                        contact_lost=False,
+                        rms_position_m=p if status == "stable" else math.nan,
+                        rms_force_N=f if status == "stable" else math.nan, **extra))
+    return out
+
+
+def omega_sweep(limit_pd=800, h2_factor=3.0):
+    r = []
+    for v, kind, fac in (("pd", "pd", 1.0), ("hinf", "hinf", 1.1), ("h2", "h2", h2_factor)):
+        pts = []
+        for w in (200.0, 400.0, 800.0, 850.0):
+            lim = limit_pd if kind == "pd" else 800
+            st = "stable" if w <= lim else "unstable"
+            pts.append((w, 1 / 400, st, 5e-6 * fac * 400 / w, 3.0 * fac * 400 / w))
+        r += rows("omega0", v, kind, pts)
+    return r
+
+
+def tau_sweep(monotone=True):
+    r = []
+    for v, kind in (("pd", "pd"), ("hinf", "hinf"), ("h2", "h2")):
+        ys = [1.0, 2.0, 3.0] if monotone else [1.0, 3.0, 2.0]
+        r += rows("tau", v, kind, [(400.0, t, "stable", 1e-6 * y, y)
+                                   for t, y in zip((1 / 800, 1 / 400, 1 / 200), ys)])
+    return r
+
+
+DESIGNS = pd.DataFrame([dict(controller="pd", label="PD", order=1, dimension=2),
+                        dict(controller="hinf", label="H-inf", order=3, dimension=6),
+                        dict(controller="h2", label="H2", order=4, dimension=8)])
+
+
+def certified(pd_limit=846.0):
+    return pd.DataFrame([dict(variant=v, omega0_limit_analytic_rad_s=a) for v, a in
+                         (("pd", pd_limit), ("hinf", 864.0), ("h2", 810.0))])
+
+
+def verdicts(results, designs=DESIGNS, cert=None):
+    c = check_claims(pd.DataFrame(results), designs, certified() if cert is None else cert)
+    return dict(zip(c["claim_id"], c["verdict"]))
+
+
+def test_all_reproduced():
+    v = verdicts(omega_sweep() + tau_sweep())
+    assert v["magnitudes"] == "reproduced"
+    assert v["ranking"] == "reproduced"
+    assert v["limit800"].startswith("reproduced (certified limits)")
+    assert v["monotone_tau"] == "reproduced"
+    assert v["dimensions"] == "reproduced"
+
+
+def test_contradictions_are_detected():
+    v = verdicts(omega_sweep(limit_pd=850, h2_factor=1.0) + tau_sweep(monotone=False),
+                 DESIGNS.assign(dimension=[2, 6, 10]), certified(pd_limit=950.0))
+    assert v["ranking"].startswith("partly")           # H2 no longer worst
+    assert v["limit800"].startswith("partly")          # PD certified up to 950
+    assert "simulation still works above 800 rad/s for pd" in v["limit800"]
+    assert v["monotone_tau"] == "contradicted"
+    assert v["dimensions"] == "contradicted for h2"
+
+
+def test_missing_controllers_not_checked():
+    r = [x for x in omega_sweep() + tau_sweep() if x["controller"] == "pd"]
+    v = verdicts(r, DESIGNS.iloc[:1])
+    assert v["ranking"] == "not checked"
+    assert v["monotone_tau"].startswith("not checked")
+    assert v["dimensions"].startswith("not checked")
