@@ -161,7 +161,7 @@ def _jacobians(t, Y, batch_rows: ControllerBatch, params, steps, lag):
 
 def floquet_multipliers(controllers, tau_m_s, params: StudyParams | None = None, *,
                         n_steps: int = 500, newton_iterations: int = 4, tol: float = 1e-6,
-                        lag_on_force_compensation: bool = True,
+                        lag_on_force_compensation: bool = True, residualize: bool = True,
                         keep_orbit: bool = False) -> FloquetResult:
     """Floquet multipliers of the periodic steady state for a batch of scenarios.
 
@@ -180,6 +180,10 @@ def floquet_multipliers(controllers, tau_m_s, params: StudyParams | None = None,
         Convergence threshold on the scaled Newton step.
     lag_on_force_compensation : bool
         False evaluates the counterfactual model (compensation bypasses the lag).
+    residualize : bool
+        Realise each controller with its static response removed (``ControllerBatch.build``)
+        — a similarity transform of the closed loop (same multipliers) that keeps far
+        controller poles well conditioned. The orbit's z is then in those coordinates.
     keep_orbit : bool
         Keep y*(t_j) (S, n_steps + 1, n) in the result.
 
@@ -194,7 +198,7 @@ def floquet_multipliers(controllers, tau_m_s, params: StudyParams | None = None,
         raise ValueError("`controllers` must contain at least one ForceController")
     if not isinstance(n_steps, int) or n_steps < 10:
         raise ValueError(f"`n_steps` must be an int >= 10, got {n_steps!r}")
-    batch = ControllerBatch.build(controllers, tau_m_s)
+    batch = ControllerBatch.build(controllers, tau_m_s, residualize=residualize)
     S = len(controllers)
     n = batch.n_states
     nc = n - 6

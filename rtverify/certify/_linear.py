@@ -300,6 +300,9 @@ class ControllerBatch:
     D, D_dot : ndarray (N,)
     tau_m_s : ndarray (N,)
     orders : tuple of int
+    B_dot : ndarray (N, n)
+        Input matrix on ė_F: ż = A z + B e + B_dot ė (non-zero only for the residualised
+        realisation, see ``build``).
     """
 
     A: np.ndarray
@@ -309,10 +312,18 @@ class ControllerBatch:
     D_dot: np.ndarray
     tau_m_s: np.ndarray
     orders: tuple
+    B_dot: np.ndarray | None = None
 
     @classmethod
-    def build(cls, controllers, tau_m_s) -> "ControllerBatch":
-        """Pad ``controllers`` (sequence of ForceController) and broadcast ``tau_m_s`` (s)."""
+    def build(cls, controllers, tau_m_s, *, residualize: bool = False) -> "ControllerBatch":
+        """Pad ``controllers`` (sequence of ForceController) and broadcast ``tau_m_s`` (s).
+
+        With ``residualize`` each controller with an invertible A_K is realised in the state
+        z' = z + A_K⁻¹ B_K e (its static response removed): ż' = A_K z' + A_K⁻¹ B_K ė,
+        v = C_K z' + K(0) e + D_dot ė — the same input/output map, but a far pole (a tame
+        differentiator at 10⁶ rad/s, the runaway pole of a near-optimal H∞ controller) no
+        longer sits between two huge cancelling terms D e and C z.
+        """
         ctrls = [_check_controller(c) for c in controllers]
         N = len(ctrls)
         tau = np.broadcast_to(np.asarray(tau_m_s, float), (N,)).copy()
@@ -320,22 +331,29 @@ class ControllerBatch:
             raise ValueError("`tau_m_s` must be > 0 for every scenario")
         n = max([c.order for c in ctrls] + [0])
         A = np.zeros((N, n, n)); B = np.zeros((N, n)); C = np.zeros((N, n))
+        Bd = np.zeros((N, n))
+        D = np.array([c.D for c in ctrls], float)
         for i, c in enumerate(ctrls):
             k = c.order
             A[i, :k, :k] = c.A; B[i, :k] = c.B; C[i, :k] = c.C
+            if residualize and k and np.linalg.cond(c.A) < 1e12:
+                g = np.linalg.solve(c.A, c.B)
+                B[i, :k] = 0.0
+                Bd[i, :k] = g
+                D[i] = c.D - c.C @ g
             # padding states: decoupled (B = C = 0) and decaying, so that they neither act
             # on the loop nor add a unit Floquet multiplier that makes I − M singular
             A[i, np.arange(k, n), np.arange(k, n)] = -1.0
-        return cls(A=A, B=B, C=C, D=np.array([c.D for c in ctrls]),
-                   D_dot=np.array([c.D_dot for c in ctrls]), tau_m_s=tau,
-                   orders=tuple(c.order for c in ctrls))
+        return cls(A=A, B=B, C=C, D=D, D_dot=np.array([c.D_dot for c in ctrls]), tau_m_s=tau,
+                   orders=tuple(c.order for c in ctrls), B_dot=Bd)
 
     def take(self, idx) -> "ControllerBatch":
         """Rows ``idx`` (integer index array) of the batch."""
         idx = np.asarray(idx)
         return ControllerBatch(A=self.A[idx], B=self.B[idx], C=self.C[idx], D=self.D[idx],
                                D_dot=self.D_dot[idx], tau_m_s=self.tau_m_s[idx],
-                               orders=tuple(np.asarray(self.orders)[idx].tolist()))
+                               orders=tuple(np.asarray(self.orders)[idx].tolist()),
+                               B_dot=None if self.B_dot is None else self.B_dot[idx])
 
     @property
     def n_states(self) -> int:
@@ -378,6 +396,8 @@ def closed_loop_rhs(t, y: np.ndarray, batch: ControllerBatch, params: StudyParam
     qdd = joint_acceleration(q, qd, f_plant, sig.F_e_N, params.robot)
     fdot = (target - f) / batch.tau_m_s[:, None]
     zdot = np.einsum("bij,bj->bi", batch.A, z) + batch.B * sig.e_force_N[:, None]
+    if batch.B_dot is not None:
+        zdot = zdot + batch.B_dot * sig.e_force_rate_N_s[:, None]
     return np.concatenate([qd, qdd, fdot, zdot], axis=1)
 
 

@@ -152,7 +152,7 @@ def _recheck(verts, A1s, Aks, P0, P1, P2, rate, eps):
     (θ−θa)(θ−θb) Q_θ + (κ−κa)(κ−κb) Q_κ, Q_θ = A1ᵀP1 + P1A1, Q_κ = AκᵀP2 + P2Aκ. Hence
     L ≺ 0 on the whole box if every vertex has slack −λ_max(L) ≥ eps/2 + Σ (Δ²/4) q with
     q = max(0, −λ_min(Q)) — which tolerates the solver's tiny violations of Q ⪰ 0 soundly.
-    Also λ_min(P) ≥ 1/2 at the vertices, and eps/2 must exceed 100 u ‖A‖‖P‖ (u the unit
+    Also λ_min(P) ≥ 1/2 at the vertices, and the slack must exceed 10 n u ‖A‖‖P‖ (u the unit
     roundoff) so that rounding in the check itself cannot fake it.
     Returns (ok, smallest vertex slack minus the required amount).
     """
@@ -171,12 +171,12 @@ def _recheck(verts, A1s, Aks, P0, P1, P2, rate, eps):
         P = P0 + th * P1 + kap * P2
         P = 0.5 * (P + P.T)
         nP = np.linalg.norm(P, 2)
-        tol = 100 * u * max(np.linalg.norm(A, 2), 1.0) * nP
-        ok &= bool(np.linalg.eigvalsh(P)[0] >= 0.5) and 0.5 * eps > tol
+        tol = 10 * A.shape[0] * u * max(np.linalg.norm(A, 2), 1.0) * nP
+        ok &= bool(np.linalg.eigvalsh(P)[0] >= 0.5)
         for r in ((-rate, rate) if rate else (0.0,)):
             L = A.T @ P + P @ A + r * P2
             L = 0.5 * (L + L.T)
-            slack = -np.linalg.eigvalsh(L)[-1] - need
+            slack = -np.linalg.eigvalsh(L)[-1] - need - tol
             worst = min(worst, slack)
             ok &= bool(slack >= 0)
     return ok, worst
@@ -186,7 +186,7 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
                          kappa_interval_1_s2: tuple[float, float], *,
                          kappa_rate_1_s3: float | None = None,
                          stiffness_N_per_m: float = 1.0e6, parameter_dependent: bool = True,
-                         eps: float = 1e-5, solver_options: dict | None = None) -> LmiStability:
+                         eps: float = 1e-5, p_bound: float = 1e8, solver_options: dict | None = None) -> LmiStability:
     """Certify the normal-axis loop for all τ_m in an interval and all configurations.
 
     Parameters
@@ -206,7 +206,9 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
         P affine in θ with multiconvexity (True), or independent of θ (False: also valid
         for time-varying τ_m).
     eps : float
-        Strictness margin of the LMIs on the normalised data (P ⪰ I).
+        Strictness margin of the LMIs on the normalised data (I ⪯ P ⪯ p_bound I).
+    p_bound : float
+        Upper bound on P (keeps the SDP bounded and its solution well centred).
     solver_options : dict, optional
         Passed to Clarabel through cvxpy (per call, never global).
 
@@ -248,36 +250,62 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
         if Pk is not None:
             Q = Ak.T @ Pk + Pk @ Ak
             cons.append(0.5 * (Q + Q.T) >> 0)
-    obj = cp.Minimize(sum(cp.trace(P0 + (th * P1 if P1 is not None else 0)
-                                   + (kap * P2 if P2 is not None else 0))
-                          for th, kap, _ in verts))
-    prob = cp.Problem(obj, cons)
-    opts = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
-    opts.update(solver_options or {})
+    # two formulations: feasibility with a bound on P (a well-centred interior point), then
+    # minimum trace (bounded without the extra constraint); the first certified one is kept
+    bound = []
+    for th, kap, _ in verts:
+        P = P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
+        bound.append(P << p_bound * I)
+    trace = sum(cp.trace(P0 + (th * P1 if P1 is not None else 0)
+                         + (kap * P2 if P2 is not None else 0)) for th, kap, _ in verts)
+    problems = [cp.Problem(cp.Minimize(0), cons + bound), cp.Problem(cp.Minimize(trace), cons)]
     common = dict(tau_interval_s=(t_lo, t_hi), kappa_interval_1_s2=(k0, k1),
                   kappa_rate_1_s3=kappa_rate_1_s3, parameter_dependent=P1 is not None,
                   scaling=scaling)
-    try:
-        import warnings
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL, **opts)
-        sstat = str(prob.status)
-    except Exception as exc:  # noqa: BLE001 - any solver failure is reported, never silent
-        return LmiStability("solver_failed", min_margin=-math.inf, solver_status=f"error: {exc}",
-                            wall_s=time.perf_counter() - t0, **common)
-    if sstat in ("infeasible", "infeasible_inaccurate"):
-        return LmiStability("infeasible", min_margin=-math.inf, solver_status=sstat,
-                            wall_s=time.perf_counter() - t0, **common)
-    if P0.value is None:
-        return LmiStability("solver_failed", min_margin=-math.inf, solver_status=sstat,
-                            wall_s=time.perf_counter() - t0, **common)
+    opts = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
+    opts.update(solver_options or {})
+    import warnings
 
     def val(V):
         return Z if V is None else 0.5 * (V.value + V.value.T)
 
-    P0v, P1v, P2v = val(P0), val(P1), val(P2)
-    ok, worst = _recheck(verts, A1s, Aks, P0v, P1v, P2v, rate, eps)
-    return LmiStability("certified" if ok else "not_certified", min_margin=float(worst),
-                        solver_status=sstat, P0=P0v, P1=P1v, P2=P2v,
-                        wall_s=time.perf_counter() - t0, **common)
+    best = None
+    for prob in problems:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                prob.solve(solver=cp.CLARABEL, **opts)
+            sstat = str(prob.status)
+        except Exception as exc:  # noqa: BLE001 - any solver failure is reported, never silent
+            res = LmiStability("solver_failed", min_margin=-math.inf,
+                               solver_status=f"error: {exc}", **common)
+        else:
+            if sstat in ("infeasible", "infeasible_inaccurate"):
+                res = LmiStability("infeasible", min_margin=-math.inf, solver_status=sstat,
+                                   **common)
+            elif P0.value is None:
+                res = LmiStability("solver_failed", min_margin=-math.inf, solver_status=sstat,
+                                   **common)
+            else:
+                P0v, P1v, P2v = val(P0), val(P1), val(P2)
+                ok, worst = _recheck(verts, A1s, Aks, P0v, P1v, P2v, rate, eps)
+                res = LmiStability("certified" if ok else "not_certified",
+                                   min_margin=float(worst), solver_status=sstat, P0=P0v,
+                                   P1=P1v, P2=P2v, **common)
+        rank = {"certified": 3, "not_certified": 2, "infeasible": 1, "solver_failed": 0}
+        if best is None or rank[res.status] > rank[best.status]:
+            best = res
+        if best.status == "certified":
+            break
+    from dataclasses import replace
+    if best.status in ("not_certified", "solver_failed") and eps < 1e-2:
+        # a numerically marginal answer: retry once with a 100× larger strictness margin
+        # (on normalised data any eps > 0 proves stability; a larger one is better posed)
+        again = robust_stability_lmi(controller, (t_lo, t_hi), (k0, k1),
+                                     kappa_rate_1_s3=kappa_rate_1_s3,
+                                     stiffness_N_per_m=stiffness_N_per_m,
+                                     parameter_dependent=parameter_dependent, eps=100 * eps,
+                                     p_bound=p_bound, solver_options=solver_options)
+        if again.certified:
+            best = again
+    return replace(best, wall_s=time.perf_counter() - t0)
