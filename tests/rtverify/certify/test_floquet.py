@@ -46,3 +46,21 @@ def test_simulated_instability_criterion():
           Scenario(pd_controller(400.0, 1e3), 1 / 400)]
     res = simulate(sc, PARAMS, SimulationOptions(t_end_s=2.0, record_stride=5))
     assert list(simulated_instability(res)) == [False, True, True]
+
+
+def test_counterfactual_without_lagged_compensation_limit_is_two_over_tau():
+    # nonlinear periodic orbit of the model whose −Jᵀ F_e bypasses the drive lag:
+    # the ideal-PD limit is 2/τ_m = 800 rad/s (the paper's number), not ≈ 905
+    ctrls = [pd_controller(795.0, math.inf), pd_controller(806.0, math.inf),
+             pd_controller(850.0, math.inf)]
+    cf = floquet_multipliers(ctrls, 1 / 400, PARAMS, n_steps=250, lag_on_force_compensation=False)
+    ev = floquet_multipliers(ctrls, 1 / 400, PARAMS, n_steps=250)
+    assert list(cf.stable) == [True, False, False]
+    assert list(ev.stable) == [True, True, True]
+
+
+def test_batched_floquet_limit():
+    from rtverify.certify._table import floquet_limits_batched
+    (w,) = floquet_limits_batched([{"kind": "pd", "tau_m_s": 1 / 400, "delta_rad_s": math.inf,
+                                    "bracket": (880.0, 930.0)}], n_grid=6, n_rounds=2)
+    assert 900.0 < w < 910.0

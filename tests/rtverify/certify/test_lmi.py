@@ -49,3 +49,11 @@ def test_arbitrary_variation_is_more_conservative():
     c = pd_controller(800.0, math.inf)
     assert not robust_stability_lmi(c, (1 / 400, 1 / 400), KR).certified
     assert robust_stability_lmi(c, (1 / 400, 1 / 400), KR, kappa_rate_1_s3=RATE).certified
+
+
+@pytest.mark.parametrize("kind", ["hinf", "h2"])
+def test_designed_controllers_certified(kind):
+    from rtverify.certify import make_controller
+    c = make_controller(kind, 400.0)
+    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
+    assert r.certified and r.verify(c)
