@@ -7,22 +7,26 @@ design package lazily, so the PD sweeps work before / without ``rtverify.design`
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from typing import Callable
-
-import numpy as np
 
 from rtverify.closedloop import ForceController, pd_controller
 from rtverify.model import RobotParams, StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 
 __all__ = ["Chunk", "ControllerUnavailable", "default_controller_factory", "evaluate_chunk",
-           "RESULT_COLUMNS", "design_available"]
+           "RESULT_COLUMNS", "design_available", "factory_salt", "SIMULATION_LOCK"]
 
 #: Result columns of a row (besides the spec columns), in table order.
 RESULT_COLUMNS = ("status", "stable", "diverged_at_s", "contact_lost", "controller_order",
                   "rms_position_m", "rms_force_N", "rms_position_euclid_m",
                   "max_position_m", "max_force_N", "note")
+
+#: Serialises simulations started from different threads of one process (Dask threads, the
+#: overlapped stages of ``reproduce``): numba's ``workqueue`` threading layer, the fallback
+#: when neither OpenMP nor TBB is available, must not be entered concurrently.
+SIMULATION_LOCK = threading.Lock()
 
 #: Statuses of rows that are final and may be cached.
 CACHEABLE = ("stable", "unstable")
@@ -30,6 +34,23 @@ CACHEABLE = ("stable", "unstable")
 
 class ControllerUnavailable(RuntimeError):
     """The controller kind cannot be built in this environment (e.g. no design module)."""
+
+
+def factory_salt(controller_factory, base_salt: str) -> str:
+    """Cache salt for rows built by ``controller_factory`` (the default keeps ``base_salt``).
+
+    A custom factory contributes its ``cache_token`` attribute (str) if it has one, else its
+    qualified name, so rows built by different factories never share a cache key. Factories
+    that build identical controllers may share a ``cache_token``.
+    """
+    if controller_factory is None or controller_factory is default_controller_factory:
+        return base_salt
+    token = getattr(controller_factory, "cache_token", None)
+    if not isinstance(token, str):
+        token = (f"{getattr(controller_factory, '__module__', '?')}."
+                 f"{getattr(controller_factory, '__qualname__', repr(controller_factory))}")
+    import hashlib
+    return hashlib.sha256(f"{base_salt}\0factory={token}".encode()).hexdigest()
 
 
 def design_available() -> bool:
@@ -144,7 +165,8 @@ def evaluate_chunk(chunk: Chunk,
         params = StudyParams(robot=RobotParams(theta2_kg_m=s0.theta2_kg_m))
         opt = SimulationOptions(t_end_s=s0.t_end_s, dt_s=s0.dt_s,
                                 t_metric_start_s=s0.t_metric_start_s)
-        res = simulate(scenarios, params, opt)
+        with SIMULATION_LOCK:
+            res = simulate(scenarios, params, opt)
         for j, i in enumerate(where):
             rows[i] = {
                 "status": str(res.status[j]), "stable": bool(res.stable[j]),
@@ -162,5 +184,3 @@ def evaluate_chunk(chunk: Chunk,
     return rows  # type: ignore[return-value]
 
 
-def _as_float(x) -> float:
-    return float(np.asarray(x, float))

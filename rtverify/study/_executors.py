@@ -23,6 +23,17 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def _limit_threads(n_threads: int) -> None:
+    """Worker initializer: share the cores between the worker processes.
+
+    Sets the thread count of numba's parallel kernel (the simulator runs its scenarios in
+    parallel threads) and of BLAS/OpenMP before they are imported in the worker.
+    """
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                "MKL_NUM_THREADS"):
+        os.environ[var] = str(n_threads)
+
+
 def _client(scheduler):
     from dask.distributed import Client
     if isinstance(scheduler, str):
@@ -84,7 +95,10 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
             yield i, fn(it, *args)
         return
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=ctx) as pool:
+    workers = min(jobs, len(items))
+    threads = max(1, default_jobs() // workers)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
+                             initargs=(threads,)) as pool:
         pending = {pool.submit(fn, it, *args): i for i, it in enumerate(items)}
         try:
             while pending:

@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 
 from rtverify.study._cache import RowCache, atomic_write_bytes
-from rtverify.study._evaluate import CACHEABLE, RESULT_COLUMNS, Chunk, evaluate_chunk
+from rtverify.study._evaluate import (CACHEABLE, RESULT_COLUMNS, Chunk, evaluate_chunk,
+                                      factory_salt)
 from rtverify.study._executors import executor_slots, map_unordered
 from rtverify.study._spec import ScenarioSpec, code_salt
 
@@ -109,7 +110,7 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
     for i, s in enumerate(specs):
         if not isinstance(s, ScenarioSpec):
             raise TypeError(f"`specs[{i}]` must be a ScenarioSpec, got {type(s).__name__}")
-    salt = code_salt()
+    salt = factory_salt(controller_factory, code_salt())
     keys = [s.key(salt) for s in specs]
     cache = RowCache(cache_dir) if cache_dir is not None else None
     if cache is not None:

@@ -15,7 +15,7 @@ import numpy as np
 from rtverify.model import RobotParams, StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 from rtverify.study._cache import atomic_write_bytes
-from rtverify.study._evaluate import default_controller_factory
+from rtverify.study._evaluate import SIMULATION_LOCK, default_controller_factory, factory_salt
 from rtverify.study._spec import ScenarioSpec, _canonical, code_salt
 
 __all__ = ["TimeResponse", "time_response"]
@@ -93,7 +93,7 @@ def time_response(specs: Sequence[ScenarioSpec], *, record_stride: int = 10,
             continue
     if not ok:
         return []
-    salt = code_salt()
+    salt = factory_salt(controller_factory, code_salt())
     path = None
     data = None
     if cache_dir is not None:
@@ -110,7 +110,9 @@ def time_response(specs: Sequence[ScenarioSpec], *, record_stride: int = 10,
         opt = SimulationOptions(t_end_s=s0.t_end_s, dt_s=s0.dt_s,
                                 t_metric_start_s=s0.t_metric_start_s,
                                 record_stride=record_stride)
-        res = simulate([Scenario(c, s.tau_m_s, s.label) for c, s in zip(ctrls, ok)], params, opt)
+        with SIMULATION_LOCK:
+            res = simulate([Scenario(c, s.tau_m_s, s.label) for c, s in zip(ctrls, ok)],
+                           params, opt)
         tr = res.trajectories
         data = {"t_s": tr["t_s"], "e_tangential_m": tr["e_tangential_m"],
                 "e_force_N": tr["e_force_N"], "x_m": tr["x_m"],

@@ -75,7 +75,8 @@ def test_outputs_exist(tiny_run):
         assert (out / "report" / "generated" / "tables" / f"{stem}.tex").is_file(), stem
     assert (out / "results" / "sweeps.csv").is_file()
     summary = json.loads((out / "timings.json").read_text())
-    assert {"sweeps", "figures", "tables"} <= set(summary["stage_times_s"])
+    assert {"designs", "sweeps+certify+time_response", "figures", "tables"} <= set(
+        summary["stage_times_s"])
     assert list(res.claims["claim_id"]) == list(CLAIMS)
 
 
@@ -101,5 +102,6 @@ def test_rerun_is_served_from_cache(tiny_run):
     cfg = load_config(out.parent / "tiny.toml")
     again = reproduce(out, jobs=1, config=cfg, progress=False, compile_pdf=False,
                       log=lambda s: None)
-    assert again.stage_times_s["sweeps"] < max(2.0, first.stage_times_s["sweeps"])
+    key = "  sweeps (overlapped)"
+    assert again.stage_times_s[key] < max(2.0, first.stage_times_s[key])
     assert again.results.drop(columns=[]).equals(first.results)

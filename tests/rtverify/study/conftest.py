@@ -27,6 +27,9 @@ def counting_factory(kind, omega0_rad_s, options):
     return pd_controller(omega0_rad_s, float(options.get("delta_rad_s", math.inf)))
 
 
+counting_factory.cache_token = "closedloop.pd_controller"
+
+
 @pytest.fixture
 def calls():
     CALLS.clear()

@@ -48,6 +48,15 @@ def test_cache_hit_and_miss(tmp_path, calls):
     assert list(df3["omega0_rad_s"]) == [100.0, 200.0, 300.0, 400.0]
 
 
+def test_factory_identity_is_part_of_the_key(tmp_path, calls):
+    specs = fast_specs(omegas=(100.0,))
+    run_sweep(specs, cache_dir=tmp_path, jobs=1, progress=False)            # default factory
+    run_sweep(specs, cache_dir=tmp_path, jobs=1, progress=False,
+              controller_factory=counting_factory)                          # other factory
+    assert len(calls) == 1
+    assert len(RowCache(tmp_path)) == 2
+
+
 def test_no_cache_dir_computes_everything(calls):
     specs = fast_specs(omegas=(100.0,))
     run_sweep(specs, jobs=1, progress=False, controller_factory=counting_factory)

@@ -25,6 +25,7 @@ SCRIPT = textwrap.dedent("""
     def slow_factory(kind, w, opts):
         time.sleep(0.4)            # make each chunk take long enough to be interrupted
         return pd_controller(w, float(opts["delta_rad_s"]))
+    slow_factory.cache_token = "closedloop.pd_controller"   # builds what counting_factory builds
     specs = [ScenarioSpec("pd", 100.0 + 50.0 * i, 1 / 400, options=(("delta_rad_s", 1e6),),
                           **FAST) for i in range(%d)]
     run_sweep(specs, cache_dir=sys.argv[1], jobs=1, chunk_size=1, progress=False,
@@ -56,7 +57,8 @@ def test_killed_run_resumes_and_matches_uninterrupted(tmp_path, calls):
     resumed = run_sweep(specs, cache_dir=cache, jobs=1, progress=False,
                         controller_factory=counting_factory)
     assert len(calls) == N - done            # only the missing rows were computed
-    fresh = run_sweep(specs, cache_dir=tmp_path / "fresh", jobs=1, progress=False, chunk_size=5)
+    fresh = run_sweep(specs, cache_dir=tmp_path / "fresh", jobs=1, progress=False, chunk_size=5,
+                      controller_factory=counting_factory)
     pd.testing.assert_frame_equal(resumed, fresh, check_exact=True)
     assert len(RowCache(cache)) == N
     assert not [p for p in Path(rows).iterdir() if not p.name.endswith(".json")
