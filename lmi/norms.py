@@ -31,7 +31,8 @@ from . import _scaling
 from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
 from .plant import as_statespace
 
-__all__ = ["NormResult", "hinf_norm", "hinf_norm_hamiltonian", "h2_norm", "is_hurwitz"]
+__all__ = ["NormResult", "hinf_norm", "hinf_norm_hamiltonian", "h2_norm", "is_hurwitz",
+           "brl_certificate"]
 
 #: Strictness used inside the SDP (scaled data are O(1)).
 SDP_STRICTNESS = 1e-9
@@ -80,13 +81,22 @@ def _ss_data(sys, name="sys"):
     return tuple(np.array(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
 
 
-def is_hurwitz(A, *, rtol: float = 1e-12) -> bool:
-    """Whether all eigenvalues of ``A`` have real part ``< -rtol * max(1, ||A||)``."""
+def is_hurwitz(A, *, rtol: float = 64 * np.finfo(float).eps) -> bool:
+    """Whether all eigenvalues of ``A`` have real part ``< -rtol * ||A_bal||₁``.
+
+    ``A_bal`` is ``A`` after exact power-of-two balancing.
+
+    The default threshold is the size of float64 eigenvalue errors of a normal matrix; a
+    real part closer to zero than that is treated as not stable.
+    """
     A = np.asarray(A, dtype=float)
     if A.size == 0:
         return True
+    if not np.all(np.isfinite(A)):
+        return False
+    A = scipy.linalg.matrix_balance(A, permute=False)[0]  # exact power-of-two similarity
     lam = np.linalg.eigvals(A)
-    return bool(np.max(lam.real) < -rtol * max(1.0, np.linalg.norm(A, 1)))
+    return bool(np.max(lam.real) < -rtol * np.linalg.norm(A, 1))
 
 
 def _require_stable(A, what="sys"):
@@ -543,3 +553,85 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
     val = float(np.sqrt(cert.value))
     return NormResult(val, cert.status, "lmi", cert, (val, val), None,
                       types.MappingProxyType(info))
+
+
+def brl_certificate(sys, gamma: float, *, margin: float = DEFAULT_MARGIN,
+                    deltas=(1e-6, 1e-8, 1e-10, 1e-4), gamma_riccati=None) -> Certificate:
+    """Bounded-real certificate for ``||G||∞ < gamma`` built without an SDP solver.
+
+    ``P`` is the stabilising solution of the perturbed Riccati equation
+    ``A'P + PA + C'C + δI + (PB + C'D)(γ²I - D'D)⁻¹(B'P + D'C) = 0``, which makes the
+    Schur form of the bounded real lemma equal to ``-δI`` (strict), computed on exactly
+    scaled data (powers of two) and mapped back; then :meth:`Certificate.verify` re-checks
+    it on the original data.  Several ``δ`` (relative to the scaled data) are tried.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable system.
+    gamma : float
+        The bound to certify (> 0).
+    margin : float
+        Verification margin.
+    deltas : sequence of float
+        Perturbations tried, in order.
+    gamma_riccati : sequence of float, optional
+        Levels (< gamma, above the norm) at which the Riccati equation is solved; the
+        certificate is always checked at ``gamma``, so solving at a smaller level leaves
+        slack for rounding.  Default: ``gamma`` and, if known, levels between the
+        Hamiltonian norm and ``gamma``.
+
+    Returns
+    -------
+    Certificate
+        ``kind="hinf_norm"``, variables ``P`` and ``t = gamma**2``; ``solver_status`` is
+        ``"optimal"`` when a Riccati solution was found (there is no SDP solver involved).
+    """
+    if not (np.isfinite(gamma) and gamma > 0):
+        raise ValueError(f"`gamma` must be a positive finite float, got {gamma}")
+    A, B, C, D = _ss_data(sys)
+    _require_stable(A)
+    n, m = A.shape[0], B.shape[1]
+    data = {"A": A, "B": B, "C": C, "D": D}
+    t = float(gamma) ** 2
+    e = _scaling.balance_states(A, B, C)
+    As, Bs, Cs = _scaling.apply_state_scaling(e, A, B, C)
+    w = _scaling.pow2(_scaling.characteristic_frequency(As)) if n else 1.0
+    As, Bs = As / w, Bs / w
+    c = _scaling.pow2(gamma)
+    Cs, Ds, ts = Cs / c, D / c, t / (c * c)
+    if gamma_riccati is None:
+        try:
+            gn = hinf_norm_hamiltonian(control.ss(As, Bs, Cs, Ds)).value * c
+        except ValueError:
+            gn = None
+        gamma_riccati = [gamma]
+        if gn is not None and gn < gamma:
+            gamma_riccati += [0.5 * (gn + gamma), gn + 0.1 * (gamma - gn)]
+    cert = None
+    trials = [(d, gr) for gr in gamma_riccati for d in deltas]
+    for d, gr in trials:
+        R = Ds.T @ Ds - (gr / c) ** 2 * np.eye(m)
+        try:
+            Ps = scipy.linalg.solve_continuous_are(As, Bs, Cs.T @ Cs + d * np.eye(n), R,
+                                                   s=Cs.T @ Ds)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        if not np.all(np.isfinite(Ps)):
+            continue
+        Ps = 0.5 * (Ps + Ps.T)
+        P = np.ldexp(Ps, -(e[:, None] + e[None, :])) * (c * c / w)
+        cert = make_certificate(kind="hinf_norm", solver_status="optimal",
+                                solver="riccati (no SDP)", data=data,
+                                variables={"P": P, "t": t}, constraints=BRL_CONSTRAINTS,
+                                value=t, margin=margin,
+                                info={"delta": d, "gamma_riccati": gr},
+                                message=f"||G||∞² < {t:.12g} (Riccati-built P)")
+        if cert.certified:
+            return cert
+    if cert is None:
+        cert = make_certificate(kind="hinf_norm", solver_status="riccati_failed",
+                                solver="riccati (no SDP)", data=data,
+                                variables={"P": None, "t": None}, constraints=BRL_CONSTRAINTS,
+                                value=None, margin=margin)
+    return cert

@@ -45,12 +45,18 @@ class GeneralizedPlant:
     omega : float or None
         Optional characteristic frequency (rad/s) of the problem, used by the synthesis
         routines as a frequency scale (``s -> s / omega``).  ``None``: chosen from the data.
+    known_states : tuple of int
+        Indices of states the controller can reconstruct *exactly* from ``y`` and ``u``
+        through a stable filter (e.g. the states of a weight driven by the measured error).
+        The synthesis treats them as measured, which removes directions in which the LMI
+        variables would otherwise have to grow without bound.
     """
 
     P: control.StateSpace
     nmeas: int
     ncon: int
     omega: float | None = None
+    known_states: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.P, control.StateSpace):
@@ -58,6 +64,11 @@ class GeneralizedPlant:
         _check_sizes(self.P, self.nmeas, self.ncon)
         if self.omega is not None and not (np.isfinite(self.omega) and self.omega > 0):
             raise ValueError(f"`omega` must be a positive finite frequency or None, got {self.omega}")
+        ks = tuple(int(i) for i in self.known_states)
+        if any(i < 0 or i >= self.P.nstates for i in ks) or len(set(ks)) != len(ks):
+            raise ValueError(f"`known_states` must be distinct state indices in "
+                             f"[0, {self.P.nstates - 1}], got {self.known_states}")
+        object.__setattr__(self, "known_states", ks)
 
     @property
     def nstates(self) -> int:
@@ -299,7 +310,14 @@ def mixsyn_plant(G, W1, W2, W3=None, *, omega: float | None = None) -> Generaliz
 
     names_out = ["z1", "z2"] + (["z3"] if rows_z3 else []) + ["y"]
     P = control.ss(A, B, C, D, inputs=["w", "u"], outputs=names_out)
-    return GeneralizedPlant(P=P, nmeas=1, ncon=1, omega=omega)
+    # W1 is driven by e = y and W2 by u: with stable weights their states are exact
+    # functions of (y, u) that the controller can reproduce.
+    known = []
+    if n1 and np.all(np.linalg.eigvals(A1).real < 0):
+        known += list(range(ng, ng + n1))
+    if n2 and np.all(np.linalg.eigvals(A2).real < 0):
+        known += list(range(ng + n1, ng + n1 + n2))
+    return GeneralizedPlant(P=P, nmeas=1, ncon=1, omega=omega, known_states=tuple(known))
 
 
 def partition(P, nmeas: int, ncon: int) -> PlantBlocks:

@@ -1,0 +1,313 @@
+"""Stability certificates: Lyapunov, polytopic quadratic, affine parameter-dependent.
+
+* :func:`lyapunov_stability` — ``P > 0``, ``AᵀP + PA + 2αP < 0`` (decay rate ``α ≥ 0``);
+  from an SDP (``method="lmi"``) or from the Lyapunov equation (``method="equation"``).
+* :func:`quadratic_stability` — one ``P`` for every vertex ``A_i`` of a polytope; certifies
+  the convex hull, including arbitrarily fast time variation inside it.
+* :func:`parameter_dependent_stability` — ``A(θ) = A0 + θ A1`` for θ in ``[lo, hi]``, with
+  ``P(θ) = P0 + θ P1`` (Gahinet, Apkarian & Chilali, IEEE TAC 41(3), 1996): ``P(lo) > 0``,
+  ``P(hi) > 0``, ``L(θ) = A(θ)ᵀP(θ) + P(θ)A(θ) + 2αP(θ) < 0`` at both ends and the
+  multiconvexity condition ``A1ᵀP1 + P1A1 >= 0`` (``L`` convex in θ, so negative on the whole
+  interval).  The certificate re-checks the equivalent Bernstein form: with ``h = hi - lo``,
+  ``L(lo + h τ) = (1-τ)² L(lo) + 2τ(1-τ) B1 + τ² L(hi)`` for ``τ ∈ [0, 1]``, where
+  ``B1 = L(lo) + (h/2) L'(lo)``; ``L(lo), B1, L(hi) < 0`` is implied by the multiconvex
+  conditions and is itself sufficient (a nonnegative combination of negative definite
+  matrices), and it is strict, so it can be verified exactly.  ``method="bernstein"``
+  imposes the (less conservative) Bernstein conditions directly.
+
+All results are :class:`~lmi.certificate.Certificate` objects; unstable data are never
+certified (the LMIs are then infeasible; any returned values fail the re-check).
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+
+from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
+
+__all__ = ["lyapunov_stability", "quadratic_stability", "parameter_dependent_stability"]
+
+
+
+def _check_square(A, name):
+    if isinstance(A, (str, bytes)) or A is None:
+        raise TypeError(f"`{name}` must be a square real matrix")
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ValueError(f"`{name}` must be a non-empty square matrix, got shape {A.shape}")
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"`{name}` must have finite entries")
+    return A
+
+
+def _check_rate(decay_rate):
+    if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float, np.floating)):
+        raise TypeError(f"`decay_rate` must be a float, got {type(decay_rate).__name__}")
+    if not (np.isfinite(decay_rate) and decay_rate >= 0):
+        raise ValueError(f"`decay_rate` must be finite and >= 0, got {decay_rate}")
+    return float(decay_rate)
+
+
+def _pos(name):
+    def build(data, var, xp):
+        return var[name]
+    return build
+
+
+def _lyap_builder(Aname, Pname):
+    def build(data, var, xp):
+        A, P, a = data[Aname], var[Pname], data["alpha2"]
+        return -(xp.sym(A.T @ P) + a * P)
+    return build
+
+
+def _solve(prob, solver_options):
+    opts = dict(solver_options or {})
+    solver = opts.pop("solver", cp.CLARABEL)
+    t0 = time.perf_counter()
+    try:
+        prob.solve(solver=solver, **opts)
+        status = prob.status
+    except cp.error.SolverError as err:
+        status = f"solver_error: {err}"
+    return status, time.perf_counter() - t0, str(solver)
+
+
+def _normalise(A_list):
+    """Power-of-two time scaling so that the vertices are O(1) (exact)."""
+    nrm = max(np.linalg.norm(A, 2) for A in A_list)
+    k = int(np.round(np.log2(nrm))) if nrm > 0 else 0
+    return 2.0 ** -k
+
+
+def lyapunov_stability(A, *, decay_rate: float = 0.0, method: str = "lmi",
+                       solver_options=None, margin: float = DEFAULT_MARGIN) -> Certificate:
+    """Certificate that ``A`` is Hurwitz with decay rate ``α``: ``P > 0``, ``AᵀP+PA+2αP < 0``.
+
+    Parameters
+    ----------
+    A : array_like
+        Square matrix.
+    decay_rate : float
+        ``α >= 0``: all eigenvalues have real part ``< -α``.
+    method : {"lmi", "equation"}
+        ``"lmi"``: SDP (CLARABEL); ``"equation"``: ``P`` from
+        ``(A + αI)ᵀP + P(A + αI) = -I`` (no solver), then re-checked.
+    solver_options : dict, optional
+        Keyword arguments for ``cvxpy.Problem.solve``.
+    margin : float
+        Verification margin.
+
+    Returns
+    -------
+    Certificate
+        ``kind="lyapunov"``, variables ``P``.
+    """
+    A = _check_square(A, "A")
+    alpha = _check_rate(decay_rate)
+    if method not in ("lmi", "equation"):
+        raise ValueError(f"`method` must be 'lmi' or 'equation', got {method!r}")
+    n = A.shape[0]
+    data = {"A": A, "alpha2": 2 * alpha}
+    cons = (LmiConstraint("P_pos", _pos("P"), "P > 0"),
+            LmiConstraint("lyapunov", _lyap_builder("A", "P"), "-(A'P + PA + 2αP) > 0"))
+    if method == "equation":
+        Aa = A + alpha * np.eye(n)
+        try:
+            P = scipy.linalg.solve_continuous_lyapunov(Aa.T, -np.eye(n))
+            P = 0.5 * (P + P.T)
+            st = "optimal" if np.all(np.isfinite(P)) else "equation_failed"
+        except (np.linalg.LinAlgError, ValueError):
+            P, st = None, "equation_failed"
+        return make_certificate(kind="lyapunov", solver_status=st, solver="lyapunov equation",
+                                data=data, variables={"P": P}, constraints=cons,
+                                value=alpha if P is not None else None, margin=margin)
+    s = _normalise([A])
+    As = A * s
+    P = cp.Variable((n, n), symmetric=True)
+    L = As.T @ P + P @ As + 2 * alpha * s * P
+    # normalisation P >= I removes the homogeneity; minimising tr P keeps it central
+    prob = cp.Problem(cp.Minimize(cp.trace(P)), [P >> np.eye(n), 0.5 * (L + L.T) << -np.eye(n)])
+    status, t, solver = _solve(prob, solver_options)
+    Pv = None if P.value is None else 0.5 * (P.value + P.value.T)
+    return make_certificate(kind="lyapunov", solver_status=status, solver=solver, data=data,
+                            variables={"P": Pv}, constraints=cons,
+                            value=alpha if Pv is not None else None, margin=margin,
+                            info={"solve_s": t, "time_scale": s})
+
+
+def quadratic_stability(vertices, *, decay_rate: float = 0.0, solver_options=None,
+                        margin: float = DEFAULT_MARGIN) -> Certificate:
+    """Common quadratic Lyapunov function for a list of matrices (polytopic stability).
+
+    Parameters
+    ----------
+    vertices : sequence of array_like
+        Square matrices ``A_1 .. A_N`` of one size.
+    decay_rate : float
+        ``α >= 0``.
+    solver_options : dict, optional
+    margin : float
+
+    Returns
+    -------
+    Certificate
+        ``kind="quadratic_stability"``; variables ``P``; data ``A0, A1, ...``.
+        Certified ⇒ every matrix in the convex hull (and any time-varying selection in
+        it) is stable with decay rate α.
+    """
+    if isinstance(vertices, np.ndarray) and vertices.ndim == 2:
+        vertices = [vertices]
+    try:
+        verts = [_check_square(A, f"vertices[{i}]") for i, A in enumerate(vertices)]
+    except TypeError:
+        raise
+    if not verts:
+        raise ValueError("`vertices` must contain at least one matrix")
+    n = verts[0].shape[0]
+    if any(A.shape != (n, n) for A in verts):
+        raise ValueError("all `vertices` must have the same shape")
+    alpha = _check_rate(decay_rate)
+    s = _normalise(verts)
+    P = cp.Variable((n, n), symmetric=True)
+    cons_cp = [P >> np.eye(n)]
+    for A in verts:
+        L = (A * s).T @ P + P @ (A * s) + 2 * alpha * s * P
+        cons_cp.append(0.5 * (L + L.T) << -np.eye(n))
+    prob = cp.Problem(cp.Minimize(cp.trace(P)), cons_cp)
+    status, t, solver = _solve(prob, solver_options)
+    data = {f"A{i}": A for i, A in enumerate(verts)}
+    data["alpha2"] = 2 * alpha
+    cons = [LmiConstraint("P_pos", _pos("P"), "P > 0")]
+    cons += [LmiConstraint(f"vertex_{i}", _lyap_builder(f"A{i}", "P"),
+                           f"-(A{i}'P + PA{i} + 2αP) > 0") for i in range(len(verts))]
+    Pv = None if P.value is None else 0.5 * (P.value + P.value.T)
+    return make_certificate(kind="quadratic_stability", solver_status=status, solver=solver,
+                            data=data, variables={"P": Pv}, constraints=cons,
+                            value=alpha if Pv is not None else None, margin=margin,
+                            info={"solve_s": t, "time_scale": s, "vertices": len(verts)})
+
+
+def _Ltheta(data, var, xp, theta):
+    A0, A1, a = data["A0"], data["A1"], data["alpha2"]
+    P0, P1 = var["P0"], var["P1"]
+    A = A0 + theta * A1
+    P = P0 + theta * P1
+    return xp.sym(A.T @ P) + a * P
+
+
+def _dL(data, var, xp, theta):
+    """dL/dθ at θ."""
+    A0, A1, a = data["A0"], data["A1"], data["alpha2"]
+    P0, P1 = var["P0"], var["P1"]
+    A = A0 + theta * A1
+    P = P0 + theta * P1
+    return xp.sym(A1.T @ P) + xp.sym(A.T @ P1) + a * P1
+
+
+def _pdl_builders():
+    def p_lo(data, var, xp):
+        return var["P0"] + data["lo"] * var["P1"]
+
+    def p_hi(data, var, xp):
+        return var["P0"] + data["hi"] * var["P1"]
+
+    def l_lo(data, var, xp):
+        return -_Ltheta(data, var, xp, data["lo"])
+
+    def l_hi(data, var, xp):
+        return -_Ltheta(data, var, xp, data["hi"])
+
+    def b_mid(data, var, xp):
+        h = data["hi"] - data["lo"]
+        return -(_Ltheta(data, var, xp, data["lo"]) + (h / 2) * _dL(data, var, xp, data["lo"]))
+
+    return (LmiConstraint("P_lo", p_lo, "P(lo) > 0"),
+            LmiConstraint("P_hi", p_hi, "P(hi) > 0"),
+            LmiConstraint("L_lo", l_lo, "-L(lo) > 0"),
+            LmiConstraint("L_hi", l_hi, "-L(hi) > 0"),
+            LmiConstraint("bernstein_mid", b_mid, "-(L(lo) + (h/2) L'(lo)) > 0"))
+
+
+def parameter_dependent_stability(A0, A1, interval, *, decay_rate: float = 0.0,
+                                  method: str = "multiconvex", solver_options=None,
+                                  margin: float = DEFAULT_MARGIN) -> Certificate:
+    """Robust stability of ``A(θ) = A0 + θ A1`` on an interval, affine ``P(θ) = P0 + θ P1``.
+
+    Parameters
+    ----------
+    A0, A1 : array_like
+        Square matrices of one size.
+    interval : tuple of float
+        ``(lo, hi)`` with ``lo < hi`` (finite).
+    decay_rate : float
+        ``α >= 0``.
+    method : {"multiconvex", "bernstein"}
+        Conditions imposed in the SDP (see the module docstring).  The certificate always
+        re-checks the Bernstein form, which the multiconvex conditions imply.
+    solver_options : dict, optional
+    margin : float
+
+    Returns
+    -------
+    Certificate
+        ``kind="parameter_dependent_stability"``, variables ``P0, P1``.  Certified ⇒
+        ``A(θ)`` is Hurwitz with decay rate α for every θ in ``[lo, hi]`` (frozen θ).
+    """
+    A0 = _check_square(A0, "A0")
+    A1 = _check_square(A1, "A1")
+    if A0.shape != A1.shape:
+        raise ValueError(f"`A0` and `A1` must have the same shape, got {A0.shape}, {A1.shape}")
+    try:
+        lo, hi = (float(v) for v in interval)
+    except (TypeError, ValueError):
+        raise TypeError("`interval` must be a pair (lo, hi) of floats") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"`interval` must satisfy lo < hi (finite), got {interval}")
+    if method not in ("multiconvex", "bernstein"):
+        raise ValueError(f"`method` must be 'multiconvex' or 'bernstein', got {method!r}")
+    alpha = _check_rate(decay_rate)
+    n = A0.shape[0]
+    s = _normalise([A0 + lo * A1, A0 + hi * A1])
+    P0 = cp.Variable((n, n), symmetric=True)
+    P1 = cp.Variable((n, n), symmetric=True)
+    A0s, A1s = A0 * s, A1 * s
+
+    def L(th):
+        A = A0s + th * A1s
+        P = P0 + th * P1
+        M = A.T @ P + P @ A + 2 * alpha * s * P
+        return 0.5 * (M + M.T)
+
+    I = np.eye(n)
+    cons = [P0 + lo * P1 >> I, P0 + hi * P1 >> I, L(lo) << -I, L(hi) << -I]
+    if method == "multiconvex":
+        C2 = A1s.T @ P1 + P1 @ A1s
+        cons.append(0.5 * (C2 + C2.T) >> 0)
+    else:
+        h = hi - lo
+        dL = A1s.T @ (P0 + lo * P1) + (P0 + lo * P1) @ A1s + (A0s + lo * A1s).T @ P1 + \
+            P1 @ (A0s + lo * A1s) + 2 * alpha * s * P1
+        B1 = L(lo) + (h / 2) * 0.5 * (dL + dL.T)
+        cons.append(B1 << -I)
+    prob = cp.Problem(cp.Minimize(cp.trace(P0 + lo * P1) + cp.trace(P0 + hi * P1)), cons)
+    status, t, solver = _solve(prob, solver_options)
+    data = {"A0": A0, "A1": A1, "lo": lo, "hi": hi, "alpha2": 2 * alpha}
+    if P0.value is None or P1.value is None:
+        var = {"P0": None, "P1": None}
+    else:
+        var = {"P0": 0.5 * (P0.value + P0.value.T), "P1": 0.5 * (P1.value + P1.value.T)}
+    info = {"solve_s": t, "time_scale": s, "method": method}
+    if var["P1"] is not None:
+        C2v = A1.T @ var["P1"] + var["P1"] @ A1
+        info["multiconvexity_min_eig"] = float(np.linalg.eigvalsh(0.5 * (C2v + C2v.T))[0])
+    return make_certificate(kind="parameter_dependent_stability", solver_status=status,
+                            solver=solver, data=data, variables=var,
+                            constraints=_pdl_builders(),
+                            value=alpha if var["P0"] is not None else None, margin=margin,
+                            info=info)
