@@ -14,7 +14,7 @@ pd_omega0_limit_closed_form, loop_polynomials, controller_polynomials, routh_uns
 omega0_limit_analytic, omega0_limit_lmi, omega0_limit_floquet, omega0_limit_simulated,
 simulated_instability
     The individual routes to the ω0 limit.
-robust_stability_lmi, LmiStability
+robust_stability_lmi, LmiStability, lmi_library_crosscheck
     Parameter-dependent Lyapunov certificate over a τ_m interval and all configurations.
 floquet_multipliers, FloquetResult, reference_orbit
     Monodromy of the periodic steady state of the nonlinear evaluation model.
@@ -35,7 +35,7 @@ from rtverify.certify._margin import (LagMargin, controller_polynomials, lag_mar
                                       loop_polynomials, margin_over_kappa,
                                       pd_lag_margin_closed_form, pd_omega0_limit_closed_form,
                                       routh_unstable_count)
-from rtverify.certify._lmi import LmiStability, robust_stability_lmi
+from rtverify.certify._lmi import LmiStability, lmi_library_crosscheck, robust_stability_lmi
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
 from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
                                    certify_margin, make_controller, omega0_limit_analytic,
@@ -51,7 +51,7 @@ __all__ = [
     "routh_unstable_count",
     "omega0_limit_analytic", "omega0_limit_lmi", "omega0_limit_floquet",
     "omega0_limit_simulated", "simulated_instability",
-    "robust_stability_lmi", "LmiStability",
+    "robust_stability_lmi", "LmiStability", "lmi_library_crosscheck",
     "floquet_multipliers", "FloquetResult", "reference_orbit",
     "FrozenConfiguration", "frozen_configuration", "trajectory_configurations", "kappa_range",
     "kappa_rate_bound", "frozen_loop_matrix", "normal_axis_matrix", "normal_axis_affine",

@@ -32,7 +32,7 @@ import scipy.linalg as sla
 from rtverify.certify._linear import normal_axis_affine
 from rtverify.closedloop import ForceController
 
-__all__ = ["LmiStability", "robust_stability_lmi"]
+__all__ = ["LmiStability", "robust_stability_lmi", "lmi_library_crosscheck"]
 
 
 @dataclass(frozen=True)
@@ -309,3 +309,32 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
         if again.certified:
             best = again
     return replace(best, wall_s=time.perf_counter() - t0)
+
+
+def lmi_library_crosscheck(controller: ForceController, tau_interval_s: tuple[float, float],
+                           kappa_interval_1_s2: tuple[float, float], *,
+                           stiffness_N_per_m: float = 1.0e6) -> dict:
+    """Independent check with the shared ``lmi.stability`` library on the same scaled data.
+
+    Returns a dict of ``lmi.certificate.Certificate`` objects:
+    ``quadratic`` — one P for the four (θ, κ) vertices (arbitrary variation of both);
+    ``pdl_kappa_min`` / ``pdl_kappa_max`` — P(θ) = P0 + θ P1 over the τ_m interval at the
+    two extreme configurations (frozen κ). A missing library gives an empty dict.
+    """
+    try:
+        from lmi.stability import parameter_dependent_stability, quadratic_stability
+    except ImportError:  # pragma: no cover - the shared library is optional here
+        return {}
+    t_lo, t_hi = float(tau_interval_s[0]), float(tau_interval_s[1])
+    k0, k1 = float(kappa_interval_1_s2[0]), float(kappa_interval_1_s2[1])
+    scaling = _scaling_for(controller, (t_lo, t_hi), (k0, k1), stiffness_N_per_m)
+    verts, A1s, Aks = _scaled_vertices(controller, (t_lo, t_hi), (k0, k1), stiffness_N_per_m,
+                                       scaling)
+    out = {"quadratic": quadratic_stability([A for _, _, A in verts])}
+    if t_lo < t_hi:
+        th = sorted({v[0] for v in verts})
+        for name, kap in (("pdl_kappa_min", verts[0][1]), ("pdl_kappa_max", verts[1][1])):
+            A_at_lo = [A for t, k, A in verts if t == th[0] and k == kap][0]
+            A0 = A_at_lo - th[0] * A1s
+            out[name] = parameter_dependent_stability(A0, A1s, (th[0], th[1]))
+    return out

@@ -57,3 +57,18 @@ def test_designed_controllers_certified(kind):
     c = make_controller(kind, 400.0)
     r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
     assert r.certified and r.verify(c)
+
+
+def test_shared_lmi_library_agrees():
+    from rtverify.certify import lag_margin, lmi_library_crosscheck
+    ok = lmi_library_crosscheck(pd_controller(400.0, math.inf), (1 / 800, 1 / 400), KR)
+    if not ok:
+        pytest.skip("lmi.stability not available")
+    assert all(c.status == "certified" for c in ok.values())
+    assert all(bool(c.verify()) for c in ok.values())
+    # literal δ: unstable at the worst configuration, stable at the lightest one — the
+    # shared library's frozen-κ certificates agree with the exact margins
+    c = pd_controller(400.0, 1e3)
+    res = lmi_library_crosscheck(c, (1 / 800, 1 / 400), KR)
+    assert res["pdl_kappa_min"].status != "certified"
+    assert (lag_margin(c, KR[1]).tau_max_s > 1 / 400) == (res["pdl_kappa_max"].status == "certified")
