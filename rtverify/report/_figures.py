@@ -249,7 +249,7 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
     for xs, st in unstable_x:
         if len(xs):
             ax.plot(xs, np.full(len(xs), lo), linestyle="none", marker="x", color=st["color"],
-                    clip_on=False, label="unstable" if first else None)
+                    clip_on=False, label="unstable (colour: controller)" if first else None)
             first = False
     ax.set_ylim(bottom=lo)
     if mark_limit is not None:
@@ -307,6 +307,13 @@ def figure_stability_boundary(map_df: pd.DataFrame, certified: pd.DataFrame | No
         ax.set_ylim(0, 1.15 * max(5.0, float(np.nanmax(g["tau_m_s"])) * 1e3))
         ax.grid(True, alpha=0.3)
     axes[0][0].set_ylabel(r"$\tau_m$ [ms]")
-    axes[0][0].legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
+    handles, names = {}, []
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in handles:
+                handles[lab] = h
+                names.append(lab)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend([handles[n] for n in names], names, loc="lower center", ncol=len(names),
+               fontsize=8, frameon=False)
     return fig

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -18,11 +19,29 @@ _UNICODE = {"∞": r"$\infty$", "≈": r"$\approx$", "≤": r"$\le$", "≥": r"$
             "₀": r"$_0$", "₂": r"$_2$", "²": r"$^2$", "√": r"$\surd$", "≠": r"$\neq$"}
 
 
+_TOKENS = {"ω0": r"$\omega_0$", "τ_m": r"$\tau_m$", "τ_max": r"$\tau_{\max}$",
+           "θ2": r"$\theta_2$", "H∞": r"$H_\infty$", "10³": r"$10^3$", "10²": r"$10^2$",
+           "§": r"\S{}"}
+_TOKEN_RE = re.compile("|".join(re.escape(t) for t in sorted(_TOKENS, key=len, reverse=True)))
+
+
+def _escape_chars(text: str) -> str:
+    return "".join(_ESC.get(ch) or _UNICODE.get(ch) or ch for ch in text)
+
+
 def latex_escape(text: str) -> str:
-    """Escape LaTeX specials and map the few Unicode symbols used in messages."""
-    out = []
-    for ch in str(text):
-        out.append(_ESC.get(ch) or _UNICODE.get(ch) or ch)
+    """Escape LaTeX specials and map the Unicode symbols used in messages to LaTeX.
+
+    Multi-character tokens of the study's messages (``ω0``, ``τ_m``, ``H∞``, ...) become
+    proper math (``$\\omega_0$``); everything else is escaped character by character.
+    """
+    text = str(text)
+    out, pos = [], 0
+    for m in _TOKEN_RE.finditer(text):
+        out.append(_escape_chars(text[pos:m.start()]))
+        out.append(_TOKENS[m.group()])
+        pos = m.end()
+    out.append(_escape_chars(text[pos:]))
     return "".join(out)
 
 
@@ -35,7 +54,7 @@ class Column:
     name : str
         DataFrame column.
     header : str
-        LaTeX header text (already LaTeX).
+        LaTeX header text (already LaTeX); ``"\\n"`` breaks it into stacked lines.
     unit : str, optional
         siunitx unit macro string, e.g. ``r"\\micro\\metre"``; shown as ``[\\unit{...}]``.
     scale : float
@@ -82,7 +101,13 @@ class Column:
         return "l" if self.kind in ("text", "raw") else "r"
 
     def head(self) -> str:
-        return self.header + (rf" [\unit{{{self.unit}}}]" if self.unit else "")
+        """Header cell: the header lines (split at ``\\n``) and the unit, stacked."""
+        lines = self.header.split("\n")
+        if self.unit:
+            lines.append(rf"{{[\unit{{{self.unit}}}]}}")   # braces: not read as \\[len]
+        if len(lines) == 1:
+            return lines[0]
+        return r"\shortstack{" + r" \\ ".join(lines) + "}"
 
 
 def latex_table(df: pd.DataFrame, columns: Sequence[Column], *, caption: str, label: str,

@@ -170,18 +170,28 @@ def _wide(d: pd.DataFrame, index: str, variants: list, labels: dict) -> pd.DataF
     return out.reset_index()
 
 
+def _short(label: str) -> str:
+    """Compact LaTeX name of a controller variant for table headers."""
+    m = {"H-infinity": r"$H_\infty$", "H2": r"$H_2$", "PD": "PD"}
+    if label in m:
+        return m[label]
+    if label.startswith("PD (delta = "):
+        return r"PD, $\delta{=}$" + latex_escape(label[len("PD (delta = "):].split(" ")[0])
+    return latex_escape(label)
+
+
 def _rms_table(d, index, index_col: Column, caption, label, labels):
     variants = list(dict.fromkeys(d["variant"]))
     w = _wide(d, index, variants, labels)
     cols = [index_col]
     for v in variants:
-        lab = latex_escape(labels.get(v, v))
-        cols.append(Column(f"{v}:rms_position_m", rf"{lab} $e_t$", r"\micro\metre", scale=1e6,
+        lab = _short(labels.get(v, v))
+        cols.append(Column(f"{v}:rms_position_m", f"{lab}\n$e_t$", r"\micro\metre", scale=1e6,
                            missing="unst."))
-        cols.append(Column(f"{v}:rms_force_N", rf"{lab} $e_F$", r"\newton", missing="unst."))
+        cols.append(Column(f"{v}:rms_force_N", f"{lab}\n$e_F$", r"\newton", missing="unst."))
     note = ("RMS over 1--2\\,s of the tangential position error $e_t$ and the normal force "
             "error $e_F$; ``unst.'' = the simulation diverged, ``--'' = not computed.")
-    return latex_table(w, cols, caption=caption, label=label, note=note, size="small")
+    return latex_table(w, cols, caption=caption, label=label, note=note, size="footnotesize")
 
 
 def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.DataFrame | None,
@@ -198,7 +208,7 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
     put("designs", latex_table(designs, [
         Column("label", "controller", kind="text"),
         Column("omega0_rad_s", r"$\omega_0$", r"\radian\per\second"),
-        Column("order", "order / axis", kind="int"),
+        Column("order", "order\nper axis", kind="int"),
         Column("dimension", "dimension", kind="int"),
         Column("rho", r"$\rho$", digits=4),
         Column("bandwidth_rad_s", r"$\omega_b$", r"\radian\per\second", digits=4),
@@ -226,12 +236,12 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
                          "note": "" if len(ok) else str(g["note"].iloc[0])[:60]})
         put("certified", latex_table(pd.DataFrame(rows), [
             Column("label", "controller", kind="text"),
-            Column("tau400", r"$\tau_{\max}(\omega_0{=}400)$", r"\milli\second", scale=1e3,
-                   digits=4),
-            Column("cert400", "exact check", kind="bool"),
-            Column("w_lim", r"analytic $\omega_{0,\max}$", r"\radian\per\second", digits=4),
-            Column("w_sim", r"sim.\ last stable", r"\radian\per\second", digits=4),
-            Column("w_un", r"sim.\ first unstable", r"\radian\per\second", digits=4),
+            Column("tau400", "$\\tau_{\\max}$ at\n$\\omega_0{=}400$", r"\milli\second",
+                   scale=1e3, digits=4),
+            Column("cert400", "exact\ncheck", kind="bool"),
+            Column("w_lim", "analytic\n$\\omega_{0,\\max}$", r"\radian\per\second", digits=4),
+            Column("w_sim", "sim.: last\nbounded", r"\radian\per\second", digits=4),
+            Column("w_un", "sim.: first\nunstable", r"\radian\per\second", digits=4),
         ], caption=r"Certified lag margin at $\omega_0 = \qty{400}{\radian\per\second}$ and "
                    r"largest stable design frequency at $\tau_m = \qty{2.5}{\milli\second}$: "
                    r"analytic (linearised evaluation loop, worst configuration) against the "

@@ -28,14 +28,14 @@ def table():
 def test_table_structure():
     t = table()
     assert t.count(r"\toprule") == 1 and t.count(r"\midrule") == 1 and t.count(r"\bottomrule") == 1
-    assert r"[\unit{\radian\per\second}]" in t
+    assert r"{[\unit{\radian\per\second}]}" in t
     assert r"\num{3.2}" in t and "unst." in t and r"$\infty$" in t
     assert r"PD\_1 \& co" in t and r"50\%" in t
     assert r"\label{tab:test}" in t
 
 
 def test_escape_unicode():
-    assert latex_escape("ω0 ≈ 400 µm_x") == r"$\omega$0 $\approx$ 400 \textmu{}m\_x"
+    assert latex_escape("ω0 ≈ 400 µm_x, τ_m") == r"$\omega_0$ $\approx$ 400 \textmu{}m\_x, $\tau_m$"
 
 
 @needs_latexmk
