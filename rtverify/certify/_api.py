@@ -523,7 +523,7 @@ def stability_limit(kind: str, tau_m_s: float, delta_rad_s: float | None = None,
     if simulate:
         lims, _ = omega0_limit_simulated(
             [{"kind": kind, "tau_m_s": tau, "delta_rad_s": delta_rad_s,
-              "design_options": design_options, "bracket": (0.9 * fl, 1.1 * fl)}],
+              "design_options": design_options, "bracket": (0.963 * fl, 1.06 * fl)}],
             params=params, n_grid=21)
         sim = lims[0]
     return LimitResult(kind=kind, tau_m_s=tau, delta_rad_s=delta_rad_s,

@@ -155,7 +155,7 @@ def stability_table(kinds=("pd", "hinf", "h2"), taus_s=PAPER_TAUS_S, *,
         sim_f = None
         if simulate:
             sim_cases = [{"kind": k, "tau_m_s": t,
-                          "bracket": (0.965 * f if np.isfinite(f) else 0.9 * a,
+                          "bracket": (0.963 * f if np.isfinite(f) else 0.9 * a,
                                       1.06 * f if np.isfinite(f) else 1.3 * a)}
                          for (k, t), a, f in zip(cases, an, fl)]
             t2 = time.perf_counter()
