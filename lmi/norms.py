@@ -32,7 +32,7 @@ from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certif
 from .plant import as_statespace
 
 __all__ = ["NormResult", "hinf_norm", "hinf_norm_hamiltonian", "h2_norm", "is_hurwitz",
-           "brl_certificate"]
+           "brl_certificate", "h2_certificate"]
 
 #: Strictness used inside the SDP (scaled data are O(1)).
 SDP_STRICTNESS = 1e-9
@@ -634,4 +634,65 @@ def brl_certificate(sys, gamma: float, *, margin: float = DEFAULT_MARGIN,
                                 solver="riccati (no SDP)", data=data,
                                 variables={"P": None, "t": None}, constraints=BRL_CONSTRAINTS,
                                 value=None, margin=margin)
+    return cert
+
+
+def h2_certificate(sys, nu: float, *, margin: float = DEFAULT_MARGIN,
+                   deltas=(1e-6, 1e-8, 1e-4)) -> Certificate:
+    """H2 certificate for ``||G||₂² < nu`` built without an SDP solver.
+
+    ``X`` solves ``A X + X Aᵀ + B Bᵀ + δ I = 0`` and ``Z = C X Cᵀ + δ I`` (both on exactly
+    scaled data, mapped back), which satisfy the H2 LMIs of :func:`h2_norm` strictly when
+    ``tr Z < nu``; :meth:`Certificate.verify` re-checks them on the original data.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable, strictly proper system.
+    nu : float
+        The bound on the squared H2 norm (> 0).
+    margin : float
+        Verification margin.
+    deltas : sequence of float
+        Perturbations tried (relative to the scaled data).
+
+    Returns
+    -------
+    Certificate
+    """
+    if not (np.isfinite(nu) and nu > 0):
+        raise ValueError(f"`nu` must be a positive finite float, got {nu}")
+    A, B, C, D = _ss_data(sys)
+    if np.any(D != 0):
+        raise ValueError("`sys` must be strictly proper (D = 0) for a finite H2 norm")
+    _require_stable(A)
+    n, p = A.shape[0], C.shape[0]
+    data = {"A": A, "B": B, "C": C}
+    e = _scaling.balance_states(A, B, C)
+    As, Bs, Cs = _scaling.apply_state_scaling(e, A, B, C)
+    Tm = 2.0 ** e
+    cert = None
+    for d in deltas:
+        sc = max(1.0, np.linalg.norm(Bs) ** 2)
+        try:
+            Xs = scipy.linalg.solve_continuous_lyapunov(As, -(Bs @ Bs.T + d * sc * np.eye(n)))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        Xs = 0.5 * (Xs + Xs.T)
+        X = (Tm[:, None] * Xs) * Tm[None, :]
+        Zm = C @ X @ C.T
+        Zm = 0.5 * (Zm + Zm.T) + d * max(1.0, np.trace(Zm)) / max(p, 1) * np.eye(p)
+        cert = make_certificate(kind="h2_norm", solver_status="optimal",
+                                solver="lyapunov equation (no SDP)", data=data,
+                                variables={"X": X, "Z": Zm, "nu": float(nu)},
+                                constraints=H2_CONSTRAINTS, value=float(nu), margin=margin,
+                                info={"delta": d},
+                                message=f"||G||₂² < {nu:.12g} (Lyapunov-built X)")
+        if cert.certified:
+            return cert
+    if cert is None:
+        cert = make_certificate(kind="h2_norm", solver_status="lyapunov_failed",
+                                solver="lyapunov equation (no SDP)", data=data,
+                                variables={"X": None, "Z": None, "nu": None},
+                                constraints=H2_CONSTRAINTS, value=None, margin=margin)
     return cert

@@ -42,7 +42,7 @@ import scipy.linalg
 
 from . import _scaling
 from .certificate import (DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate)
-from .norms import brl_certificate, h2_norm, hinf_norm_hamiltonian, is_hurwitz
+from .norms import brl_certificate, h2_certificate, h2_norm, hinf_norm_hamiltonian, is_hurwitz
 from .plant import GeneralizedPlant, lft_lower, partition, scale_frequency
 
 __all__ = [
@@ -1315,36 +1315,65 @@ def h2_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
     # The H2 norm is invariant to the frequency scaling only up to sqrt(ω): with
     # A_s = A/ω, B1_s = B1/ω the scaled cost is ν/ω.
     nu_opt_s = float(np.trace(Q.value))
-    nu_b = (1 + backoff) ** 2 * nu_opt_s
-    tv = cp.Variable()
-    prob2 = cp.Problem(cp.Minimize(tv), cons + [cp.trace(Q) <= nu_b * (1 - 1e-9),
-                                                X << tv * np.eye(n), Y << tv * np.eye(n)])
-    st2, t2, _ = _solve(prob2, solver_options)
-    info.update(stage2_status=st2, stage2_s=t2)
-    vals = {"X": X.value, "Y": Y.value, "Ah": Ah.value, "Bh": Bh.value, "Ch": Ch.value,
-            "Dh": Dh.value, "Q": Q.value}
-    if any(v is None for v in vals.values()):
-        vals = {k: None for k in vals}
-        vals["nu"] = None
-    else:
-        vals = {k: np.array(v, dtype=float) for k, v in vals.items()}
-        for k in ("X", "Y", "Q"):
-            vals[k] = 0.5 * (vals[k] + vals[k].T)
-        if dh_zero:
-            vals["Dh"] = np.zeros_like(vals["Dh"])
-        vals["nu"] = nu_b
+    names = ("X", "Y", "Ah", "Bh", "Ch", "Dh", "Q")
+    vars_cp = (X, Y, Ah, Bh, Ch, Dh, Q)
+    vals1 = {k: np.array(v.value, dtype=float) for k, v in zip(names, vars_cp)}
+    # stage 2: below ν_b keep I - XY away from singular (as for H∞); back-off doubled on
+    # failure
+    kap = cp.Variable()
+    nu_par = cp.Parameter(nonneg=True)
+    Ck = cp.bmat([[X, kap * np.eye(n)], [kap * np.eye(n), Y]])
+    prob2 = cp.Problem(cp.Maximize(kap), cons + [cp.trace(Q) <= nu_par,
+                                                 0.5 * (Ck + Ck.T) >> 0, kap >= 1 + 1e-3,
+                                                 X << XY_BOUND * np.eye(n),
+                                                 Y << XY_BOUND * np.eye(n)])
     data = {k: np.asarray(getattr(b, k)) for k in
             ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")}
-    cert = make_certificate(kind="h2_synthesis", solver_status=st2, solver=solver, data=data,
-                            variables=vals, constraints=H2_CONSTRAINTS,
-                            value=nu_b if vals["X"] is not None else None, margin=margin,
-                            message=f"H2 synthesis LMIs, ν = {nu_b:.9g} (scaled data)")
     h2_opt = math.sqrt(nu_opt_s * sc.omega)
+    result = None
+    for k in range(4):
+        bo = backoff * 2 ** k
+        nu_b = (1 + bo) ** 2 * nu_opt_s
+        nu_par.value = (1 + 0.5 * bo) ** 2 * nu_opt_s
+        st2, t2, _ = _solve(prob2, solver_options)
+        if st2 in ("optimal", "optimal_inaccurate") and all(v.value is not None
+                                                            for v in vars_cp):
+            vals = {kk: np.array(v.value, dtype=float) for kk, v in zip(names, vars_cp)}
+            st_used = st2
+        else:  # fall back on the stage-1 solution at the backed-off ν
+            vals, st_used = {kk: v.copy() for kk, v in vals1.items()}, st1
+        info.update(stage2_status=st2, stage2_s=t2, backoff_used=bo)
+        result = _finish_h2(b, vals, st_used, nu_b, h2_opt, dh_zero, data, solver, margin,
+                            sc, D22_s, Pss, nmeas, ncon, info, t0)
+        if result.status == "certified":
+            break
+    return result
+
+
+def _finish_h2(b, vals, st_used, nu_b, h2_opt, dh_zero, data, solver, margin, sc, D22_s, Pss,
+               nmeas, ncon, info, t0):
+    info = dict(info)
+    for k in ("X", "Y", "Q"):
+        vals[k] = 0.5 * (vals[k] + vals[k].T)
+    if dh_zero:
+        vals["Dh"] = np.zeros_like(vals["Dh"])
+    vals["nu"] = nu_b
+    lmi_cert = make_certificate(kind="h2_synthesis", solver_status=st_used, solver=solver,
+                                data=data, variables=vals, constraints=H2_CONSTRAINTS,
+                                value=nu_b, margin=margin,
+                                message=f"H2 synthesis LMIs, ν = {nu_b:.9g} (scaled data)")
     h2_b = math.sqrt(nu_b * sc.omega)
-    if cert.status in ("infeasible", "solver_failed"):
-        return H2SynthesisResult(None, h2_b, h2_opt, None, cert.status, cert,
-                                 message=cert.message, info=types.MappingProxyType(info))
     (Ak, Bk, Ck, Dk), M, N, cond_xy = _reconstruct(b, vals)
+    Ab, Bb, Cb, Db = _balance_controller(Ak, Bk, Ck, Dk)
+    cl_cert = None
+    try:
+        Pb = control.ss(b.A, np.hstack([b.B1, b.B2]), np.vstack([b.C1, b.C2]),
+                        np.block([[b.D11, b.D12], [b.D21, b.D22]]))
+        CLs = lft_lower(Pb, control.ss(Ab, Bb, Cb, Db), nmeas, ncon)
+        if is_hurwitz(CLs.A) and not np.any(np.asarray(CLs.D)):
+            cl_cert = h2_certificate(CLs, nu_b, margin=margin)
+    except (np.linalg.LinAlgError, ValueError):
+        cl_cert = None
     Ak, Bk, Ck, Dk = _d22_controller(Ak, Bk, Ck, Dk, D22_s)
     Ak, Bk, Ck, Dk = _unscale_controller(Ak, Bk, Ck, Dk, sc)
     Ak, Bk, Ck, Dk = _balance_controller(Ak, Bk, Ck, Dk)
@@ -1360,17 +1389,23 @@ def h2_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
             h2cl = h2_norm(CL0).value if not np.any(CL0.D) else float("inf")
     except (np.linalg.LinAlgError, ValueError):
         stable = False
-    ok = stable and h2cl is not None and h2cl <= h2_b * (1 + CLOSED_LOOP_RTOL)
-    if cert.status == "certified" and ok:
-        status, msg = "certified", (f"LMIs verified at H2 bound {h2_b:.6g}; closed loop stable "
-                                    f"with ||T_zw||₂ = {h2cl:.6g}")
+    reasons = []
+    if not stable:
+        reasons.append("closed loop not stable")
+    elif h2cl is None or h2cl > h2_b * (1 + CLOSED_LOOP_RTOL):
+        reasons.append(f"closed-loop H2 norm {h2cl} exceeds {h2_b:.6g}")
+    elif cl_cert is None or not cl_cert.certified:
+        reasons.append("closed-loop H2 certificate: " +
+                       (cl_cert.message if cl_cert is not None else "not obtained"))
+    if not reasons:
+        status = "certified"
+        msg = (f"closed loop stable, ||T_zw||₂ = {h2cl:.6g} <= {h2_b:.6g} (H2 certificate "
+               f"verified); synthesis LMIs: {lmi_cert.status}")
     else:
         status = "not_certified"
-        msg = "; ".join(x for x in [cert.message if cert.status != "certified" else "",
-                                    "" if stable else "closed loop not stable",
-                                    "" if (h2cl is None or h2cl <= h2_b * (1 + CLOSED_LOOP_RTOL))
-                                    else f"closed-loop H2 norm {h2cl:.6g} > {h2_b:.6g}"] if x)
+        msg = "; ".join(reasons) + f"; synthesis LMIs: {lmi_cert.status}"
+    info["lmi_certificate"] = lmi_cert
     info["wall_s"] = time.perf_counter() - t0
-    return H2SynthesisResult(K, h2_b, h2_opt, h2cl, status, cert, bool(stable), cond_xy,
+    return H2SynthesisResult(K, h2_b, h2_opt, h2cl, status, cl_cert, bool(stable), cond_xy,
                              float(np.linalg.cond(M)), float(np.linalg.cond(N)), msg,
                              types.MappingProxyType(info))
