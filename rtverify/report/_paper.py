@@ -170,6 +170,17 @@ def _wide(d: pd.DataFrame, index: str, variants: list, labels: dict) -> pd.DataF
     return out.reset_index()
 
 
+def _contiguous(x: np.ndarray, good: np.ndarray) -> tuple[float, float]:
+    """Last x of the first contiguous run of ``good`` and the first x after it (NaN if none)."""
+    idx = np.flatnonzero(good)
+    if not len(idx):
+        return math.nan, math.nan
+    i = idx[0]
+    while i + 1 < len(x) and good[i + 1]:
+        i += 1
+    return float(x[i]), float(x[i + 1]) if i + 1 < len(x) else math.nan
+
+
 def _short(label: str) -> str:
     """Compact LaTeX name of a controller variant for table headers."""
     m = {"H-infinity": r"$H_\infty$", "H2": r"$H_2$", "PD": "PD"}
@@ -224,15 +235,17 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
         for v, g in certified.groupby("variant", sort=False):
             g = g.sort_values("omega0_rad_s")
             at = g[g["exact"].astype(bool) & np.isclose(g["omega0_rad_s"], 400.0)]
-            st = sm[(sm["variant"] == v) & (sm["status"] == "stable")]["omega0_rad_s"]
-            un = sm[(sm["variant"] == v) & (sm["status"] == "unstable")]["omega0_rad_s"]
+            gv = sm[sm["variant"] == v].sort_values("omega0_rad_s")
+            bounded = (gv["status"] == "stable").to_numpy()
+            works = bounded & ~gv["contact_lost"].astype(bool).to_numpy()
+            w_b, w_un = _contiguous(gv["omega0_rad_s"].to_numpy(float), bounded)
+            w_c, _ = _contiguous(gv["omega0_rad_s"].to_numpy(float), works)
             ok = g[np.isfinite(g["tau_max_s"].astype(float))]
             rows.append({"label": g["label"].iloc[0],
                          "tau400": float(at["tau_max_s"].iloc[0]) if len(at) else math.nan,
                          "cert400": bool(at["certified"].iloc[0]) if len(at) else False,
                          "w_lim": float(g["omega0_limit_analytic_rad_s"].iloc[0]),
-                         "w_sim": float(st.max()) if len(st) else math.nan,
-                         "w_un": float(un.min()) if len(un) else math.nan,
+                         "w_contact": w_c, "w_sim": w_b, "w_un": w_un,
                          "note": "" if len(ok) else str(g["note"].iloc[0])[:60]})
         put("certified", latex_table(pd.DataFrame(rows), [
             Column("label", "controller", kind="text"),
@@ -240,6 +253,7 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
                    scale=1e3, digits=4),
             Column("cert400", "exact\ncheck", kind="bool"),
             Column("w_lim", "analytic\n$\\omega_{0,\\max}$", r"\radian\per\second", digits=4),
+            Column("w_contact", "sim.: last\nin contact", r"\radian\per\second", digits=4),
             Column("w_sim", "sim.: last\nbounded", r"\radian\per\second", digits=4),
             Column("w_un", "sim.: first\nunstable", r"\radian\per\second", digits=4),
         ], caption=r"Certified lag margin at $\omega_0 = \qty{400}{\radian\per\second}$ and "
@@ -247,7 +261,9 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
                    r"analytic (linearised evaluation loop, worst configuration) against the "
                    r"nonlinear simulation ($\omega_0$ sweep grid).", label="tab:certified",
             note="``exact check'': the exact rational certification of rtverify.certify "
-                 "passed. ``--'': not available or no such grid point."))
+                 "passed. Simulated limits: the contiguous run of grid points, from the "
+                 "lowest good $\\omega_0$ upwards, that keeps contact with the disk / stays "
+                 "bounded, and the first diverged point above it. ``--'': none."))
     else:
         note = "" if certified is None else certified.attrs.get("note", "")
         put("certified", "\\begin{table}[htbp]\\centering\\caption{Certified lag margins.}"
