@@ -18,6 +18,7 @@ original data (see :mod:`lmi.certificate`).
 from __future__ import annotations
 
 import time
+import warnings
 import types
 from dataclasses import dataclass, field
 from typing import Any, Mapping
@@ -234,7 +235,10 @@ def _solve(prob, solver_options):
     solver = opts.pop("solver", cp.CLARABEL)
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=solver, **opts)
+        with warnings.catch_warnings():
+            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=solver, **opts)
         status = prob.status
     except cp.error.SolverError as err:  # pragma: no cover - depends on solver behaviour
         status = f"solver_error: {err}"
@@ -537,17 +541,34 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
                                 constraints=H2_CONSTRAINTS, value=None, margin=margin, info=info)
         return NormResult(None, cert.status, "lmi", cert, info=types.MappingProxyType(info))
     Tm = 2.0 ** e
-    Xo = (Tm[:, None] * (0.5 * (X.value + X.value.T))) * Tm[None, :]
-    Zo = (c * c) * 0.5 * (Zv.value + Zv.value.T)
-    nu0 = float(np.trace(Zo))
+    nu_star = float(np.trace(Zv.value))  # scaled units
+
+    def back(Xs, Zs):
+        Xo = (Tm[:, None] * (0.5 * (Xs + Xs.T))) * Tm[None, :]
+        return Xo, (c * c) * 0.5 * (Zs + Zs.T)
+
+    candidates = [back(X.value, Zv.value) + (nu_star * (1 + max(rtol, 1e-12)), status)]
+    # stage 2: the minimiser sits on the boundary; re-centre at a slightly larger ν
+    lam = cp.Variable()
+    nu_par = cp.Parameter(nonneg=True)
+    prob2 = cp.Problem(cp.Maximize(lam), [0.5 * (F1 + F1.T) << -lam * np.eye(n + m),
+                                          0.5 * (F2 + F2.T) >> lam * np.eye(n + p),
+                                          cp.trace(Zv) <= nu_par - lam, lam <= 1.0])
+    for k in (4, 40, 400):
+        nu_par.value = nu_star * (1 + k * max(rtol, 1e-12))
+        st2, t2, _ = _solve(prob2, solver_options)
+        info["solve_s"] += t2
+        if st2 == "optimal" and X.value is not None and lam.value is not None and lam.value > 0:
+            candidates.insert(0, back(X.value, Zv.value) + (float(nu_par.value), st2))
+            break
     cert = None
-    for k in (1, 10, 100):
-        nu = nu0 * (1 + k * max(rtol, 1e-12))
-        cert = make_certificate(kind="h2_norm", solver_status=status, solver=solver, data=data,
+    for Xo, Zo, nu_s, st_c in candidates:
+        nu = nu_s * c * c
+        cert = make_certificate(kind="h2_norm", solver_status=st_c, solver=solver, data=data,
                                 variables={"X": Xo, "Z": Zo, "nu": nu},
                                 constraints=H2_CONSTRAINTS, value=nu, margin=margin, info=info,
                                 message=f"||G||₂² < {nu:.12g}")
-        if cert.verification is not None and cert.verification.ok:
+        if cert.certified:
             break
     info["wall_s"] = time.perf_counter() - t0
     val = float(np.sqrt(cert.value))

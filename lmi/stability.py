@@ -22,6 +22,7 @@ certified (the LMIs are then infeasible; any returned values fail the re-check).
 from __future__ import annotations
 
 import time
+import warnings
 from fractions import Fraction
 
 import cvxpy as cp
@@ -71,7 +72,10 @@ def _solve(prob, solver_options):
     solver = opts.pop("solver", cp.CLARABEL)
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=solver, **opts)
+        with warnings.catch_warnings():
+            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=solver, **opts)
         status = prob.status
     except cp.error.SolverError as err:
         status = f"solver_error: {err}"

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
@@ -351,7 +352,10 @@ def _solve(prob, solver_options):
     solver = opts.pop("solver", cp.CLARABEL)
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=solver, **opts)
+        with warnings.catch_warnings():
+            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=solver, **opts)
         status = prob.status
     except cp.error.SolverError as err:
         status = f"solver_error: {err}"
@@ -1185,7 +1189,9 @@ def maximize_parameter(make_plant: Callable[[float], GeneralizedPlant], lo: floa
         ts = time.perf_counter()
         pp = _prepare(plant_of(rho), None, None, omega, known_states)
         status, g, _ = _elimination_gamma(pp, ws, solver_options)
-        feas = g is not None and status == "optimal" and g < gamma
+        # an inaccurate solve still bounds γ* well away from the threshold; near it the
+        # final synthesis (re-checked) has the last word
+        feas = g is not None and status in ("optimal", "optimal_inaccurate") and g < gamma
         log.append({"rho": float(rho), "gamma_opt": g, "feasible": bool(feas),
                     "status": status, "wall_s": time.perf_counter() - ts})
         return feas
