@@ -69,3 +69,12 @@ def test_rescaled_design_equals_fresh_design(kind):
 def test_margin_of_designed_controllers(kind):
     m = certify_margin(kind, 400.0)
     assert m.certified and 1e-3 < m.tau_max_s < 1e-2
+
+
+@pytest.mark.parametrize("kind", ["pd", "hinf", "h2"])
+def test_margin_decreases_with_omega0(kind):
+    # the bisection of omega0_limit_analytic relies on τ_max(ω0) being decreasing
+    import numpy as np
+    taus = [certify_margin(kind, float(w), certify=False).tau_max_s
+            for w in np.geomspace(150.0, 3000.0, 25)]
+    assert all(a > b or (math.isinf(a) and a >= b) for a, b in zip(taus, taus[1:]))
