@@ -27,6 +27,7 @@ from rtverify.study._evaluate import (Chunk, ControllerUnavailable, default_cont
                                       design_available, evaluate_chunk)
 from rtverify.study._spec import CONTROLLER_KINDS, ScenarioSpec, code_salt
 from rtverify.study._sweep import plan_chunks, run_sweep, write_table
+from rtverify.study._refute import refute  # noqa: F401  (issue 7, rtverify refute)
 
 __all__ = [
     "ScenarioSpec", "CONTROLLER_KINDS", "code_salt",
