@@ -31,7 +31,10 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import tomllib
+try:
+    import tomllib
+except ImportError:  # Python 3.10: the tomli backport has the same API
+    import tomli as tomllib  # type: ignore[no-redef]
 from dataclasses import dataclass, field
 from pathlib import Path
 

@@ -51,6 +51,12 @@ def test_paper_contains_the_figure_sweeps():
     assert math.isclose(min(tau), 1 / 800) and math.isclose(max(tau), 1 / 200)
 
 
+def test_paper_study_stays_small_enough_for_the_time_budget():
+    # reproduce must finish in < 3 min on 2 cores; the sweeps are ~ 0.1 s per scenario there
+    paper = load_config("paper")
+    assert len({s.key() for s in paper.all_specs()}) <= 400
+
+
 def test_good_config_product(tmp_path):
     cfg = load_config(write(tmp_path, GOOD))
     specs = cfg.specs("a")
