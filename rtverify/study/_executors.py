@@ -97,15 +97,24 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
     ctx = multiprocessing.get_context("spawn")
     workers = min(jobs, len(items))
     threads = max(1, default_jobs() // workers)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
-                             initargs=(threads,)) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
+                               initargs=(threads,))
+    finished = False
+    try:
         pending = {pool.submit(fn, it, *args): i for i, it in enumerate(items)}
-        try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for f in done:
-                    i = pending.pop(f)
-                    yield i, f.result()
-        finally:
-            for f in pending:
-                f.cancel()
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                i = pending.pop(f)
+                yield i, f.result()
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            # interrupted (Ctrl-C, an error, or the consumer stopped): do not wait for the
+            # chunks in flight; their results were never stored, so nothing is lost
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()

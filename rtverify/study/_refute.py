@@ -435,8 +435,9 @@ def qualify_and_rank(members: pd.DataFrame, sims: pd.DataFrame, *,
     m["worst_rms_force_N"] = worst_f
     m["worst_rms_position_m"] = worst_p
     m["sim_ok"] = sim_ok
-    conv = m["converged"].fillna(True).astype(bool) if "converged" in m else \
-        pd.Series(True, index=m.index)
+    conv = m["converged"].map(lambda x: True if x is None or (isinstance(x, float)
+                                                               and math.isnan(x)) else bool(x)) \
+        if "converged" in m else pd.Series(True, index=m.index)
     reasons = []
     for i, r in m.iterrows():
         why = []
@@ -633,7 +634,7 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     t0 = time.perf_counter()
     if convergence_check:
         half = dict(opt_kw, dt_s=opt_kw["dt_s"] / 2.0)
-        mdf["converged"] = np.nan
+        mdf["converged"] = pd.Series([None] * len(mdf), index=mdf.index, dtype=object)
         by_id = {m.member_id: m for m in designed}
         for _round in range(4):
             mq, _ = qualify_and_rank(mdf, sims, tau_grid_s=grid)
@@ -666,7 +667,6 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
                             a, b = float(f[col]), float(h[col])
                             ok &= abs(a - b) <= CONVERGENCE_RTOL * max(abs(b), 1e-12)
                 mdf.loc[mdf["member_id"] == i, "converged"] = bool(ok)
-        mdf["converged"] = mdf["converged"].astype(object)
     timings["convergence"] = time.perf_counter() - t0
 
     members_df, ranking = qualify_and_rank(mdf, sims, tau_grid_s=grid)
