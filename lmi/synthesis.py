@@ -881,12 +881,24 @@ def _dims(pp: _Prepared):
 
 
 def _elimination_gamma(pp: _Prepared, ws: HinfWorkspace, solver_options):
+    """γ* of the elimination LMIs; re-solved with z scaled by 2^k ~ γ* if γ* is far from 1."""
     b = pp.blk_a0
     N12, N21 = EliminationProblem.kernels(b)
     prob = ws.elimination(b.A.shape[0], b.B1.shape[1], b.C1.shape[0], N12.shape[1],
                           N21.shape[1], pp.known)
     prob.set_data(b, N12, N21)
-    return prob.minimise(solver_options)
+    status, g, t = prob.minimise(solver_options)
+    if g is not None and g > 0 and not (0.125 <= g <= 8.0):
+        cz = _scaling.pow2(g)
+        bz = b._replace(C1=b.C1 / cz, D11=b.D11 / cz, D12=b.D12 / cz)
+        N12z = scipy.linalg.null_space(np.hstack([bz.B2.T, bz.D12.T]))
+        if N12z.shape[1] == N12.shape[1]:
+            prob.set_data(bz, N12z, N21)
+            st2, g2, t2 = prob.minimise(solver_options)
+            t += t2
+            if g2 is not None and st2 in ("optimal", "optimal_inaccurate"):
+                status, g = st2, g2 * cz
+    return status, g, t
 
 
 def _cert_data(b):
@@ -983,21 +995,27 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
                  slack=1e-3):
     problem = ws.change_of_variables(_dims(pp))
     b = pp.blk_a0
-    problem.set_data(b)
+    # uniform output scaling z -> z / cz (exact, cz = 2^k ~ γ) so that the SDP sees γ ~ 1;
+    # the controller does not depend on it
+    cz = _scaling.pow2(gamma_b)
+    bz = b._replace(C1=b.C1 / cz, D11=b.D11 / cz, D12=b.D12 / cz)
+    problem.set_data(bz)
     # design slightly below the level to be certified, so that the certificate has slack
     gamma_d = gamma_b / (1 + slack)
-    status2, t2 = problem.fixed(gamma_d, solver_options)
+    status2, t2 = problem.fixed(gamma_d / cz, solver_options)
+    info["scale_z"] = cz
     info.update(stage2_status=status2, stage2_s=t2, gamma_tried=gamma_b, gamma_design=gamma_d)
     v = problem.values()
-    variables = dict(v, gamma=gamma_d)
+    variables = dict(v, gamma=gamma_d / cz)
     if any(x is None for x in v.values()):
         variables = {k: None for k in variables}
     lmi_cert = make_certificate(
-        kind="hinf_synthesis", solver_status=status2, solver="CLARABEL", data=_cert_data(b),
+        kind="hinf_synthesis", solver_status=status2, solver="CLARABEL", data=_cert_data(bz),
         variables=variables, constraints=HINF_CONSTRAINTS,
-        value=gamma_d if variables["X"] is not None else None, margin=margin,
+        value=gamma_d / cz if variables["X"] is not None else None, margin=margin,
         info={"scaling": dict(info)},
-        message=f"H∞ synthesis LMIs at γ = {gamma_d:.9g} (scaled, augmented plant)")
+        message=f"H∞ synthesis LMIs at γ = {gamma_d:.9g} (scaled, augmented plant, "
+                f"z scaled by 1/{cz:g})")
     if variables["X"] is None:
         info["wall_s"] = time.perf_counter() - t0
         return SynthesisResult(None, gamma_b, gamma_opt, None, lmi_cert.status, None,
@@ -1077,8 +1095,8 @@ def hinf_feasible(P, nmeas: int | None = None, ncon: int | None = None,
     method : {"elimination", "change_of_variables"}
         ``"elimination"``: γ* of the elimination LMIs is compared with ``gamma`` (accurate
         when the plant is nearly singular; ``certificate`` is None).  ``"change_of_variables"``:
-        the change-of-variables LMIs are solved at ``gamma`` and the certificate re-checked
-        (feasible iff certified; conservative near the optimum of singular problems).
+        feasible iff :func:`hinf_synthesis` at ``gamma`` delivers a certified controller
+        (a witness; conservative very near the optimum).
     solver_options, margin, omega, known_states, workspace
         As in :func:`hinf_synthesis`.
 
@@ -1103,19 +1121,10 @@ def hinf_feasible(P, nmeas: int | None = None, ncon: int | None = None,
         return FeasibilityResult(bool(feas), gamma, status, None,
                                  types.MappingProxyType({"gamma_opt": g, "solve_s": t,
                                                          "solver_status": st}))
-    problem = ws.change_of_variables(_dims(pp))
-    problem.set_data(pp.blk_a0)
-    status, t = problem.fixed(gamma, solver_options)
-    v = problem.values()
-    variables = dict(v, gamma=gamma)
-    if any(x is None for x in v.values()):
-        variables = {k: None for k in variables}
-    cert = make_certificate(kind="hinf_synthesis", solver_status=status, solver="CLARABEL",
-                            data=_cert_data(pp.blk_a0), variables=variables,
-                            constraints=HINF_CONSTRAINTS,
-                            value=gamma if variables["X"] is not None else None, margin=margin)
-    return FeasibilityResult(cert.status == "certified", gamma, cert.status, cert,
-                             types.MappingProxyType({"solve_s": t}))
+    res = hinf_synthesis(P, nmeas, ncon, gamma=gamma, solver_options=solver_options,
+                         margin=margin, omega=omega, known_states=known_states, workspace=ws)
+    return FeasibilityResult(res.certified, gamma, res.status, res.certificate,
+                             types.MappingProxyType({"synthesis": res}))
 
 
 # --------------------------------------------------------------------------------------
