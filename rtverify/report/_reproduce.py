@@ -155,7 +155,7 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
 
     with stage("sweeps+certify+time_response"):
         with ThreadPoolExecutor(max_workers=2) as side:
-            f_cert = side.submit(timed, "certify", certified_margins, cfg)
+            f_cert = side.submit(timed, "certify", certified_margins, cfg, cache_dir=cache)
             f_tr = side.submit(timed, "time_response", time_response, time_response_specs(cfg),
                                record_stride=(cfg.time_response or {}).get("record_stride", 10),
                                cache_dir=cache)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
+from pathlib import Path
 from typing import Callable
 
 import pandas as pd
@@ -51,8 +54,23 @@ def run_study(config: StudyConfig | str | os.PathLike, *, cache_dir=None, jobs: 
     return df
 
 
+def _certify_key(config: StudyConfig, exact_at_rad_s, limit_tau_m_s) -> str:
+    from rtverify.study._spec import _canonical, code_salt
+    h = hashlib.sha256(code_salt().encode())
+    root = Path(__file__).resolve().parent.parent / "certify"
+    for f in sorted(root.rglob("*.py")) if root.is_dir() else []:
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    ctrls = {n: [config.controllers[n].kind, dict(config.controllers[n].options)]
+             for n in config.certify["controllers"]}
+    h.update(json.dumps(_canonical({"grid": list(config.certify["omega0_rad_s"]),
+                                    "ctrls": ctrls, "exact": list(exact_at_rad_s),
+                                    "tau": limit_tau_m_s}), sort_keys=True).encode())
+    return h.hexdigest()[:32]
+
+
 def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
-                      limit_tau_m_s: float = 1.0 / 400.0) -> pd.DataFrame:
+                      limit_tau_m_s: float = 1.0 / 400.0,
+                      cache_dir: str | os.PathLike | None = None) -> pd.DataFrame:
     """Lag margins τ_max(ω0) from ``rtverify.certify`` for the ``[certify]`` grid.
 
     The curve uses the float imaginary-axis-crossing computation (fast); at the ω0 values in
@@ -68,6 +86,9 @@ def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
         Design frequencies (rad/s) with the exact certification.
     limit_tau_m_s : float
         Drive time constant (s) of the analytic ω0 limit.
+    cache_dir : path-like, optional
+        Reuse / store the table under ``cache_dir/certify/<key>.json`` (key: the code salt,
+        the certify sources, the controllers and the grid).
 
     Returns
     -------
@@ -88,6 +109,17 @@ def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
         df = pd.DataFrame(columns=cols)
         df.attrs["note"] = f"rtverify.certify is not available ({exc})"
         return df
+    path = None
+    if cache_dir is not None:
+        key = _certify_key(config, exact_at_rad_s, limit_tau_m_s)
+        path = Path(cache_dir) / "certify" / f"{key}.json"
+        if path.is_file():
+            try:
+                df = pd.DataFrame(json.loads(path.read_text("utf-8")), columns=cols)
+                df.attrs["note"] = ""
+                return df
+            except (ValueError, TypeError):
+                pass
     grid = sorted(set(config.certify["omega0_rad_s"]) | set(exact_at_rad_s))
     rows = []
     for name in config.certify["controllers"]:
@@ -113,4 +145,7 @@ def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
             rows.append(row)
     df = pd.DataFrame(rows, columns=cols)
     df.attrs["note"] = ""
+    if path is not None and not df["note"].astype(bool).any():
+        from rtverify.study._cache import atomic_write_text
+        atomic_write_text(path, json.dumps(rows))   # repr floats: exact round trip
     return df
