@@ -209,9 +209,18 @@ def cmd_reproduce(args) -> int:
         from rtverify.study import reproduce
     except ImportError:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
-    summary = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler)
-    payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
-    _emit(args, payload, [f"reproduced the study into {args.out}"])
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
+    result = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler,
+                       progress=not args.json)
+    payload = result.summary()
+    report = payload.get("report") or {}
+    lines = [f"reproduced the study into {payload['out_dir']} in {payload['total_s']:.1f} s "
+             f"({payload['n_scenarios']} scenarios)",
+             f"report: {report.get('status')}" + (f" ({report.get('message')})"
+                                                  if report.get("message") else "")]
+    lines += [f"  claim {c['claim_id']}: {c['verdict']}" for c in payload.get("claims", [])]
+    _emit(args, payload, lines)
     return 0
 
 
