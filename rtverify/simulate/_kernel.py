@@ -57,6 +57,20 @@ def _output(Cc, D, Dd, z, s):
     return v
 
 
+@numba.njit(cache=True)
+def _stage(ts, y, kprev, c, Phi, G, z, e1, de1, Cc, D, Dd, P, lag, itau, Y, zs, kout):
+    """One RK4 stage at time ts from y + c·kprev; the controller state is stepped exactly
+    over c with Hermite data (e1, de1) → (e, ė) at the stage point."""
+    for m in range(6):
+        Y[m] = y[m] + c * kprev[m]
+    s = hybrid_signals(ts, Y[0], Y[1], Y[2], Y[3], P)
+    _hermite(Phi, G, z, e1, de1, s[0], s[1], c, zs)
+    d = _derivative(s, _output(Cc, D, Dd, zs, s), Y[0], Y[1], Y[2], Y[3], Y[4], Y[5],
+                    P, lag, itau)
+    for m in range(6):
+        kout[m] = d[m]
+
+
 @numba.njit(cache=True, parallel=True)
 def run_batch(P, n_steps, h, n_metric0, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, has_lag, inv_tau,
               y_init, max_pos, max_force, rec_stride, rec_et, rec_eF, rec_x,
@@ -108,28 +122,14 @@ def run_batch(P, n_steps, h, n_metric0, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, has_l
                             y[4], y[5], P, lag, itau)
             for m in range(6):
                 k1[m] = d[m]
-                Y[m] = y[m] + 0.5 * h * k1[m]
-            s = hybrid_signals(t + 0.5 * h, Y[0], Y[1], Y[2], Y[3], P)
-            _hermite(Phi_h[i], G_h[i], z, e1, de1, s[0], s[1], 0.5 * h, zs)
-            d = _derivative(s, _output(Cc[i], D[i], Dd[i], zs, s), Y[0], Y[1], Y[2], Y[3],
-                            Y[4], Y[5], P, lag, itau)
-            for m in range(6):
-                k2[m] = d[m]
-                Y[m] = y[m] + 0.5 * h * k2[m]
-            s = hybrid_signals(t + 0.5 * h, Y[0], Y[1], Y[2], Y[3], P)
-            _hermite(Phi_h[i], G_h[i], z, e1, de1, s[0], s[1], 0.5 * h, zs)
-            d = _derivative(s, _output(Cc[i], D[i], Dd[i], zs, s), Y[0], Y[1], Y[2], Y[3],
-                            Y[4], Y[5], P, lag, itau)
-            for m in range(6):
-                k3[m] = d[m]
-                Y[m] = y[m] + h * k3[m]
-            s = hybrid_signals(t + h, Y[0], Y[1], Y[2], Y[3], P)
-            _hermite(Phi_f[i], G_f[i], z, e1, de1, s[0], s[1], h, zs)
-            d = _derivative(s, _output(Cc[i], D[i], Dd[i], zs, s), Y[0], Y[1], Y[2], Y[3],
-                            Y[4], Y[5], P, lag, itau)
+            _stage(t + 0.5 * h, y, k1, 0.5 * h, Phi_h[i], G_h[i], z, e1, de1, Cc[i], D[i], Dd[i],
+                   P, lag, itau, Y, zs, k2)
+            _stage(t + 0.5 * h, y, k2, 0.5 * h, Phi_h[i], G_h[i], z, e1, de1, Cc[i], D[i], Dd[i],
+                   P, lag, itau, Y, zs, k3)
+            _stage(t + h, y, k3, h, Phi_f[i], G_f[i], z, e1, de1, Cc[i], D[i], Dd[i],
+                   P, lag, itau, Y, zs, k4)
             ok = True
             for m in range(6):
-                k4[m] = d[m]
                 Y[m] = y[m] + (h / 6.0) * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
                 if not math.isfinite(Y[m]):
                     ok = False
