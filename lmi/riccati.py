@@ -175,7 +175,21 @@ def riccati_optimal_gamma(P, nmeas: int | None = None, ncon: int | None = None, 
                           rtol: float = 1e-6, gamma_max: float = 1e8) -> float:
     """Optimal H∞ level by bisection on :func:`hinf_riccati_test` (geometric, to ``rtol``).
 
-    Returns the upper end of the final bracket (a feasible γ).
+    Parameters
+    ----------
+    P : control.StateSpace or GeneralizedPlant
+        Generalized plant.
+    nmeas, ncon : int
+        Partition sizes (taken from a GeneralizedPlant if omitted).
+    rtol : float
+        Relative width of the final bracket.
+    gamma_max : float
+        Give up above this level.
+
+    Returns
+    -------
+    float
+        The upper end of the final bracket (a feasible γ).
 
     Raises
     ------

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from fractions import Fraction
 
 import cvxpy as cp
 import numpy as np

@@ -452,22 +452,6 @@ H2_CONSTRAINTS = (
 )
 
 
-def _cl_brl_builder(data, var, xp):
-    A, B, C, D = data["Acl"], data["Bcl"], data["Ccl"], data["Dcl"]
-    P, g = var["Pcl"], var["gamma"]
-    m, p = B.shape[1], C.shape[0]
-    return -xp.block([[xp.sym(A.T @ P), P @ B, C.T],
-                      [B.T @ P, -g * xp.eye(m), D.T],
-                      [C, D, -g * xp.eye(p)]])
-
-
-CL_CONSTRAINTS = (
-    LmiConstraint("Pcl_pos", lambda d, v, xp: v["Pcl"], "P_cl > 0"),
-    LmiConstraint("closed_loop_bounded_real", _cl_brl_builder,
-                  "-[[Acl'P+PAcl, PBcl, Ccl'], [Bcl'P, -γI, Dcl'], [Ccl, Dcl, -γI]] > 0"),
-)
-
-
 # --------------------------------------------------------------------------------------
 # the parametrised problem
 # --------------------------------------------------------------------------------------
@@ -776,15 +760,6 @@ def _reconstruct(blk, v):
     Ak = Ninv @ (Ah - N @ Bk @ C2 @ X - Y @ B2 @ Ck @ M.T - Y @ (A + B2 @ Dk @ C2) @ X) @ MinvT
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return (Ak, Bk, Ck, Dk), M, N, cond
-
-
-def _closed_loop_lyapunov(X, Y, M, N):
-    """P_cl = Π2 Π1⁻¹ with Π1 = [[X, I], [Mᵀ, 0]], Π2 = [[I, Y], [0, Nᵀ]]."""
-    n = X.shape[0]
-    P1 = np.block([[X, np.eye(n)], [M.T, np.zeros((n, n))]])
-    P2 = np.block([[np.eye(n), Y], [np.zeros((n, n)), N.T]])
-    Pcl = np.linalg.solve(P1.T, P2.T).T
-    return 0.5 * (Pcl + Pcl.T)
 
 
 def _d22_controller(Ak, Bk, Ck, Dk, D22):

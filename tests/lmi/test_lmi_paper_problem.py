@@ -10,7 +10,7 @@ from lmi.plant import lft_lower
 from lmi.riccati import hinf_riccati_test, riccati_optimal_gamma
 from lmi.synthesis import hinf_synthesis, maximize_parameter
 
-from .paper_problem import bandwidth, plant
+from .lmi_paper_problem import bandwidth, plant
 
 OMEGA0 = 400.0
 # ε (RHP shift of the double pole, relative to ω0) and w2 (|W2| in the units where u is

@@ -8,7 +8,7 @@ from lmi.riccati import hinf_riccati_test, riccati_optimal_gamma
 from lmi.norms import hinf_norm_hamiltonian
 from lmi.plant import lft_lower
 
-from .helpers import random_generalized_plant, textbook_plant
+from .lmi_helpers import random_generalized_plant, textbook_plant
 
 
 def test_monotone_in_gamma():

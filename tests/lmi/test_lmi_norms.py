@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from lmi.norms import (brl_certificate, h2_certificate, h2_norm, hinf_norm,
                        hinf_norm_hamiltonian)
 
-from .helpers import random_stable, random_unstable
+from .lmi_helpers import random_stable, random_unstable
 
 SEEDED = settings(max_examples=8, deadline=None, derandomize=True)
 

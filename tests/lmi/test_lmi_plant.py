@@ -6,7 +6,7 @@ import pytest
 
 from lmi.plant import GeneralizedPlant, lft_lower, mixsyn_plant, partition, scale_frequency
 
-from .helpers import freqresp
+from .lmi_helpers import freqresp
 
 W = np.logspace(-2, 3, 25)
 

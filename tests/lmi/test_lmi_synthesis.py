@@ -6,11 +6,11 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from lmi.norms import h2_norm, hinf_norm_hamiltonian
-from lmi.plant import lft_lower, mixsyn_plant
+from lmi.plant import lft_lower
 from lmi.riccati import hinf_riccati_test, riccati_optimal_gamma
 from lmi.synthesis import (HinfWorkspace, h2_synthesis, hinf_feasible, hinf_synthesis)
 
-from .helpers import random_generalized_plant, textbook_plant, textbook_plant_h2
+from .lmi_helpers import random_generalized_plant, textbook_plant, textbook_plant_h2
 
 
 def _check_controller(res, P, nmeas=1, ncon=1):

@@ -7,7 +7,7 @@ from hypothesis import given, settings, strategies as st
 from lmi.stability import (lyapunov_stability, parameter_dependent_stability,
                            quadratic_stability)
 
-from .helpers import random_stable, random_unstable
+from .lmi_helpers import random_stable, random_unstable
 
 SEEDED = settings(max_examples=10, deadline=None, derandomize=True)
 
