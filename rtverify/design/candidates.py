@@ -59,7 +59,7 @@ __all__ = ["Candidate", "register_candidate", "unregister_candidate", "get_candi
            "candidate_names", "registry", "as_force_controller",
            "design_pd_paper", "design_pd_free", "design_pd_lag", "design_hinf_lag_cover",
            "design_hinf_nominal_lag", "design_h2_lag_cover", "design_fixed_order_opt",
-           "surrogate_rms_force", "closed_loop_bandwidth", "pd_controller_free", "DEFAULT_DISTURBANCE", "TAU_RANGE_S", "BANDWIDTH_CAP_RAD_S", "KAPPA_RANGE_1_S2",
+           "surrogate_rms_force", "closed_loop_bandwidth", "pd_controller_free", "DEFAULT_DISTURBANCE", "TAU_RANGE_S", "BANDWIDTH_CAP_RAD_S", "DYNAMIC_DELTA_RAD_S", "KAPPA_RANGE_1_S2",
            "pd_lag_controller", "fixed_order_controller"]
 
 #: The drive time-constant interval of the criterion (s).
@@ -77,6 +77,12 @@ DEFAULT_DISTURBANCE = (
     6.86e+04), (18, 3.95e+04), (19, 2.23e+04), (20, 1.24e+04),
 )
 
+
+#: Tame-differentiator pole (rad/s) of the PD-based dynamic candidates. 3·10⁴ rather than the
+#: paper PD's 10⁶: with a slow lag pole (~1–10 rad/s) beside δ = 10⁵…10⁶ rad/s the LMI
+#: certificate's solver fails (time scales spread over > 10⁵); at 3·10⁴ it certifies. The PD
+#: baseline is offered the same δ in its grid, so no family gains from the choice.
+DYNAMIC_DELTA_RAD_S = 3.0e4
 
 #: Bandwidth cap (rad/s) of the bandwidth-limited members of the optimised families: about
 #: the bandwidth 2.03 ω0 of the best certified paper PD (ω0 ≈ 480 rad/s).
@@ -393,7 +399,7 @@ def _penalised(controller_of, disturbance, tau_target, bandwidth_max=None):
     return cost
 
 
-def design_pd_free(safety: float = 1.1, delta_rad_s: float = 1.0e6,
+def design_pd_free(safety: float = 1.1, delta_rad_s: float = DYNAMIC_DELTA_RAD_S,
                    disturbance=DEFAULT_DISTURBANCE, max_iter: int = 300,
                    bandwidth_max_rad_s: float | None = None) -> ForceController:
     """PD k_p + k_d δ s/(s + δ) with free (k_p, k_d), tuned on the surrogate.
@@ -434,7 +440,7 @@ def pd_controller_free(kp: float, kd: float, delta_rad_s: float) -> ForceControl
 
 
 def design_pd_lag(omega0_rad_s: float, zero_ratio: float = 0.1, boost: float = 10.0,
-                  delta_rad_s: float = 1.0e6) -> ForceController:
+                  delta_rad_s: float = DYNAMIC_DELTA_RAD_S) -> ForceController:
     """Lag-augmented paper PD: PD(ω0, δ) · (s + z)/(s + z/β), z = zero_ratio · ω0.
 
     Parameters
@@ -468,16 +474,19 @@ _EPS_REL = 1e-4        # plant pole shift ε/ω0 for the synthesis (as rtverify.
 _W2_REL = 1e-4         # W2 · ω0²
 
 
-def _paper_w1(m1: int, rho: float):
-    """Scaled (ω0 = 1) paper W1 = ρ (s/2 + 1)^m1 / (ω1^m1 (s/ω1 + 1)^m1)."""
-    w1 = 1.0 / (10.0 ** (3 + m1)) ** (1.0 / m1)
+def _paper_w1(m1: int, rho: float, decades: float | None = None):
+    """Scaled (ω0 = 1) paper W1 = ρ (s/2 + 1)^m1 / (ω1^m1 (s/ω1 + 1)^m1).
+
+    ω1 = (10^decades)^(−1/m1), paper: decades = 3 + m1 (the low-frequency weight ρ 10^decades).
+    """
+    w1 = 1.0 / (10.0 ** (3 + m1 if decades is None else decades)) ** (1.0 / m1)
     s = control.tf("s")
     return rho * (s / 2 + 1) ** m1 / (w1**m1 * (s / w1 + 1) ** m1)
 
 
-def _paper_w1_strictly_proper(m1: int, rho: float):
+def _paper_w1_strictly_proper(m1: int, rho: float, decades: float | None = None):
     """W1 with one zero fewer (same low-frequency weight, −1 roll-off): D11 = 0 for H2."""
-    w1 = 1.0 / (10.0 ** (3 + m1)) ** (1.0 / m1)
+    w1 = 1.0 / (10.0 ** (3 + m1 if decades is None else decades)) ** (1.0 / m1)
     s = control.tf("s")
     return rho * (s / 2 + 1) ** (m1 - 1) / (w1**m1 * (s / w1 + 1) ** m1)
 
@@ -663,7 +672,8 @@ def design_h2_lag_cover(omega0_rad_s: float, rho: float = 1.0,
 
 
 # ============================================================================ optimised
-def design_fixed_order_opt(order: int = 3, safety: float = 1.1, delta_rad_s: float = 1.0e6,
+def design_fixed_order_opt(order: int = 3, safety: float = 1.1,
+                           delta_rad_s: float = DYNAMIC_DELTA_RAD_S,
                            disturbance=DEFAULT_DISTURBANCE, max_iter: int = 600,
                            integrator: bool = False,
                            bandwidth_max_rad_s: float | None = None) -> ForceController:
@@ -733,7 +743,7 @@ def _register_defaults() -> None:
     register_candidate(Candidate(
         "pd", "PD (paper)", "pd", design_pd_paper,
         grid=tuple({"omega0_rad_s": w, "delta_rad_s": d} for w in w_pd
-                   for d in (1.0e5, 1.0e6, math.inf)),
+                   for d in (DYNAMIC_DELTA_RAD_S, 1.0e5, 1.0e6, math.inf)),
         edge={"knob": "omega0_rad_s", "lo": 200.0, "hi": 1000.0,
               "base": {"delta_rad_s": 1.0e6}, "safety": (1.002, 1.1)},
         baseline=True,

@@ -28,7 +28,8 @@ baseline (``closed_loop_bandwidth``), the question "at equal bandwidth, does loo
 
 Everything is cached (content-addressed rows under ``out_dir/cache``): designs by candidate,
 design-function source and parameters; certificates and simulation rows by the controller's
-matrices, τ_m and the options; keys include ``code_salt()`` and the certify sources.
+matrices, τ_m and the options; keys include ``code_salt()`` (model, closed loop, simulation,
+design incl. the candidates) and the certify sources, so changing that code invalidates them.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def _salt() -> str:
 
     h = hashlib.sha256(code_salt().encode())
     root = Path(__file__).resolve().parent.parent
-    for f in sorted((root / "certify").glob("*.py")) + [Path(__file__)]:
+    for f in sorted((root / "certify").glob("*.py")):
         h.update(f.name.encode() + f.read_bytes())
     return h.hexdigest()
 
@@ -285,8 +286,15 @@ def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
         bw = closed_loop_bandwidth(c)
     except Exception:  # noqa: BLE001
         bw = math.nan
+    try:                                   # diagnostic only (not a certificate)
+        from rtverify.certify import normal_axis_matrix
+        eig_max = max(float(np.max(np.linalg.eigvals(normal_axis_matrix(c, t, k)).real))
+                      for t in np.linspace(tau_lo, tau_hi, 9) for k in np.linspace(*kappa, 5))
+    except Exception:  # noqa: BLE001
+        eig_max = math.nan
     row = {"tau_max_s": tau_max, "analytic_status": an_status, "analytic_ok": analytic_ok,
            "lmi_status": lmi_status, "lmi_ok": lmi_ok, "bandwidth_rad_s": bw,
+           "eig_sweep_max_re_1_s": eig_max,
            "cert_s": time.perf_counter() - t0}
     cache.put(key, row)
     return row
@@ -713,7 +721,8 @@ def _member_row(m: Member, cert: dict | None) -> dict:
                                                                             "no design"),
             "analytic_ok": bool(c.get("analytic_ok", False)),
             "lmi_status": c.get("lmi_status", "not_run"), "lmi_ok": bool(c.get("lmi_ok", False)),
-            "bandwidth_rad_s": c.get("bandwidth_rad_s", math.nan)}
+            "bandwidth_rad_s": c.get("bandwidth_rad_s", math.nan),
+            "eig_sweep_max_re_1_s": c.get("eig_sweep_max_re_1_s", math.nan)}
 
 
 def _records(df: pd.DataFrame) -> list:
@@ -746,10 +755,10 @@ def _write_outputs(out: Path, members_df, ranking, ranking_bw, sims, summary) ->
                      ("refute_simulations.csv", sims)):
         atomic_write_text(out / name, df.to_csv(index=False))
         files[name] = name
-    atomic_write_text(out / "refute_table.tex", latex_ranking_table(ranking, ranking_bw,
-                                                                    summary))
+    table = latex_ranking_table(ranking, ranking_bw, summary)
+    atomic_write_text(out / "refute_table.tex", table)
     files["table"] = "refute_table.tex"
-    atomic_write_text(out / "refute_section.tex", latex_section(summary))
+    atomic_write_text(out / "refute_section.tex", latex_section(summary, table))
     files["section"] = "refute_section.tex"
     try:
         files["figure"] = _figure(out, members_df, ranking, summary)
@@ -840,8 +849,12 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
     return "\n".join(body)
 
 
-def latex_section(summary: dict) -> str:
-    """The verdict section (``\\input``-able), written from the computed numbers."""
+def latex_section(summary: dict, table: str = "") -> str:
+    """The verdict section (``\\input``-able), written from the computed numbers.
+
+    ``table`` (the ranking table) is included inline, so the section is self-contained; the
+    figure is included when ``refute_tau_max.pdf`` is on the TeX path.
+    """
     v, vb = summary["verdict"], summary["verdict_bandwidth"]
     rk = summary["ranking"]
     c = summary["criterion"]
@@ -923,12 +936,14 @@ def latex_section(summary: dict) -> str:
                   "that contain the lag) decouple them. The criterion contains no sensor noise, "
                   "sampling or actuator limit, which favours high-gain designs; the "
                   "equal-bandwidth ranking removes that advantage."]
-    lines += ["", "\\begin{figure}[htbp]", "\\centering",
+    lines += ["", "\\IfFileExists{refute_tau_max.pdf}{%", "\\begin{figure}[htbp]", "\\centering",
               "\\includegraphics[width=0.8\\linewidth]{refute_tau_max}",
               "\\caption{Worst-case RMS force error over the $\\tau_m$ grid against the "
               "certified lag margin $\\tau_{\\max}$, one point per design (filled: qualified). "
-              "Dashed: $\\tau_{\\max}=1/200$\\,s.}", "\\label{fig:refute}", "\\end{figure}",
-              "", "\\input{refute_table}", ""]
+              "Dashed: $\\tau_{\\max}=1/200$\\,s.}", "\\label{fig:refute}", "\\end{figure}}{}",
+              ""]
+    if table:
+        lines.append(table)
     return "\n".join(lines)
 
 
