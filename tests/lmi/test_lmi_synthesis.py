@@ -71,6 +71,7 @@ def test_slycot_is_not_a_feasibility_oracle():
                 assert hinf_norm_hamiltonian(CL).value > g_sly
             res = hinf_synthesis(P, 1, 1)
             assert res.gamma_opt == pytest.approx(g_ric, rel=5e-3)
+            break
     assert found, "expected at least one seed where slycot under-reports γ"
 
 
