@@ -688,7 +688,16 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     verdict_bw = _verdict(ranking_bw) if cap is not None else {"text": "no baseline"}
     store.flush()
     timings["total"] = time.perf_counter() - t_start
+    hh = members_df[members_df["family"].isin(["hinf", "h2"])]
+    reasons = hh["reason"].value_counts().to_dict()
+    sim_ok = hh[hh["sim_ok"].astype(bool)]
+    hinf_h2 = {"n": int(len(hh)),
+               "reasons": ", ".join(f"{k or 'qualified'}: {v}" for k, v in sorted(reasons.items())),
+               "n_sim_stable": int(len(sim_ok)),
+               "best_sim_rms_force_N": float(sim_ok["worst_rms_force_N"].min())
+               if len(sim_ok) else None}
     summary = {
+        "hinf_h2": hinf_h2,
         "criterion": {
             "tau_interval_s": [tau_lo, tau_hi], "tau_grid_s": list(grid),
             "kappa_interval_1_s2": list(kappa), "kappa_rate_1_s3": rate,
@@ -898,12 +907,27 @@ def latex_section(summary: dict, table: str = "") -> str:
                              f"designs: the best one, {who(h)}, reaches "
                              f"{_num(h['worst_rms_force_N'])}\\,N (factor {_num(h['factor'])}).")
         else:
-            lines.append("No $H_\\infty$/$H_2$ design qualified.")
+            hf = summary.get("hinf_h2", {})
+            lines.append(f"None of the {hf.get('n', 0)} $H_\\infty$/$H_2$ designs qualified "
+                         f"({_esc(hf.get('reasons', ''))}), so the conclusion is \\textbf{{not "
+                         "refuted} for $H_\\infty$/$H_2$ as posed. In simulation "
+                         f"{hf.get('n_sim_stable', 0)} of them are stable on the grid, the best "
+                         f"with {_num(hf.get('best_sim_rms_force_N'))}\\,N, but they carry "
+                         "closed-loop modes within a few $10^{-2}$\\,s$^{-1}$ of the imaginary "
+                         "axis (from the paper's $W_1$ floor and the shifted design plant) and the "
+                         "certificates fail partly for numerical reasons; this is a limit of the "
+                         "certified comparison, not evidence that $H_\\infty$ cannot do better.")
         o = v.get("best_overall")
         if o:
             lines.append(f"The best design overall is {who(o)} with "
                          f"{_num(o['worst_rms_force_N'])}\\,N (factor {_num(o['factor'])}).")
         pdf = [r for r in rk if r["candidate"] == "pd_free"]
+        if pdf and base["worst_rms_force_N"] / pdf[0]["worst_rms_force_N"] <= 1.0 / (1.0 - BEAT_RTOL):
+            lines.append(f"A PD with free gains $(k_p,k_d)$, tuned under the same constraints, "
+                         f"does not beat it ({_num(pdf[0]['worst_rms_force_N'])}\\,N): the "
+                         "improvement comes from the controller dynamics (low-frequency boost), "
+                         "not from retuning the PD.")
+            pdf = []
         if pdf:
             f = base["worst_rms_force_N"] / pdf[0]["worst_rms_force_N"]
             lines.append(f"A PD with free gains $(k_p,k_d)$, tuned under the same margin "
