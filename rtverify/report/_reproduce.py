@@ -189,6 +189,13 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
             if p.suffix == ".pdf":
                 shutil.copyfile(p, gen / "figures" / p.name)
         shutil.copyfile(PAPER_DIR / "main.tex", rep_dir / "main.tex")
+        # The refutation section (issue 7): from `rtverify refute --out OUT/refute` when it has
+        # been run into this output directory, else the copy committed in paper/ (written by
+        # `python experiments/refute.py --paper`).
+        ref_src = out / "refute" if (out / "refute" / "refute_section.tex").exists() else PAPER_DIR
+        for name in ("refute_section.tex", "refute_tau_max.pdf"):
+            if (ref_src / name).exists():
+                shutil.copyfile(ref_src / name, rep_dir / name)
         meta = {"config": cfg.source, "n_scenarios": int(len(R.results)),
                 "design_available": bool(R.designs["source"].eq("rtverify.design").any())}
         atomic_write_text(gen / "meta.tex", "% generated\n" + "\n".join(
