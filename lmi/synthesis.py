@@ -619,32 +619,46 @@ class EliminationProblem:
         n = nx
         self.key = (nx, nw, nz, k12, k21, tuple(known))
         unk = [i for i in range(n) if i not in set(known)]
-        Eu = np.eye(n)[:, unk]
+        nu = len(unk)
+        self.n, self.nu = n, nu
+        self.Eu = np.eye(n)[:, unk]
+        # Normalised variables: R = T1 Rt T1ᵀ and S_uu = T2 St T2ᵀ (T1, T2 nonsingular,
+        # identity by default).  This is an exact change of variables; with T1, T2 taken
+        # from an earlier solution the SDP sees Rt, St ≈ I even when R and S_uu span many
+        # decades (a slow mode at +ε makes S_uu ~ 1/ε, cheap control makes R large).
         self.par = {
             "K1": cp.Parameter((k12 * k12, n * n), name="K1"),
             "G1": cp.Parameter((k12, k12), name="NbNb"),
             "Q1": cp.Parameter((k12, nw), name="Q1"),
-            "K2": cp.Parameter((k21 * k21, n * n), name="K2"),
+            "K2": cp.Parameter((k21 * k21, nu * nu), name="K2"),
             "G2": cp.Parameter((k21, k21), name="NdNd"),
             "Q2": cp.Parameter((k21, nz), name="Q2"),
+            "T1": cp.Parameter((n, n), name="T1"),
+            "T2": cp.Parameter((nu, nu), name="T2"),
+            "Ec": cp.Parameter((n, nu), name="T1inv_Eu_T2invT"),
         }
         p = self.par
-        R = cp.Variable((n, n), symmetric=True, name="R")
-        S = cp.Variable((n, n), symmetric=True, name="S")
+        Rt = cp.Variable((n, n), symmetric=True, name="R_normalised")
+        St = cp.Variable((nu, nu), symmetric=True, name="S_normalised")
         g = cp.Variable(name="gamma")
-        self.R, self.S, self.gamma = R, S, g
-        T1 = _vecmul(p["K1"], cp.vec(R, order="F"), (k12, k12))
-        L1 = cp.bmat([[T1 + T1.T - g * p["G1"], p["Q1"]], [p["Q1"].T, -g * np.eye(nw)]])
-        T2 = _vecmul(p["K2"], cp.vec(S, order="F"), (k21, k21))
-        L2 = cp.bmat([[T2 + T2.T - g * p["G2"], p["Q2"]], [p["Q2"].T, -g * np.eye(nz)]])
-        Suu = Eu.T @ S @ Eu
-        Cp = cp.bmat([[R, Eu], [Eu.T, Suu]])
+        self.Rt, self.St, self.gamma = Rt, St, g
+        #: R and S in the coordinates of the data (expressions; ``.value`` after a solve).
+        #: Only the unknown-state block of S enters the LMIs; the known block is 0 here.
+        self.R = p["T1"] @ Rt @ p["T1"].T
+        self.S = self.Eu @ (p["T2"] @ St @ p["T2"].T) @ self.Eu.T
+        T1m = _vecmul(p["K1"], cp.vec(Rt, order="F"), (k12, k12))
+        L1 = cp.bmat([[T1m + T1m.T - g * p["G1"], p["Q1"]], [p["Q1"].T, -g * np.eye(nw)]])
+        T2m = _vecmul(p["K2"], cp.vec(St, order="F"), (k21, k21))
+        L2 = cp.bmat([[T2m + T2m.T - g * p["G2"], p["Q2"]], [p["Q2"].T, -g * np.eye(nz)]])
+        Cp = cp.bmat([[Rt, p["Ec"]], [p["Ec"].T, St]])
         s = strictness
         self.constraints = [0.5 * (L1 + L1.T) << -s * np.eye(k12 + nw),
                             0.5 * (L2 + L2.T) << -s * np.eye(k21 + nz),
-                            0.5 * (Cp + Cp.T) >> s * np.eye(n + len(unk)),
-                            R << xy_bound * np.eye(n), Suu << xy_bound * np.eye(len(unk))]
+                            0.5 * (Cp + Cp.T) >> s * np.eye(n + nu),
+                            Rt << xy_bound * np.eye(n), St << xy_bound * np.eye(nu)]
         self.prob = cp.Problem(cp.Minimize(g), self.constraints)
+        self.T1 = np.eye(n)
+        self.T2 = np.eye(nu)
 
     @staticmethod
     def kernels(blk):
@@ -654,27 +668,61 @@ class EliminationProblem:
         N21 = scipy.linalg.null_space(np.hstack([C2, D21]))
         return N12, N21
 
-    def set_data(self, blk, N12, N21):
-        """Assign the data; ``N12``, ``N21`` from :meth:`kernels`."""
+    def set_data(self, blk, N12, N21, T1=None, T2=None):
+        """Assign the data; ``N12``, ``N21`` from :meth:`kernels`.
+
+        ``T1`` (n×n) and ``T2`` (n_unknown×n_unknown), nonsingular, normalise the variables:
+        ``R = T1 Rt T1ᵀ``, ``S_uu = T2 St T2ᵀ`` (default identity: the plain LMIs).  The
+        feasible set in (R, S) is the same for every choice; the strictness margin and the
+        bounds ``Rt, St ⪯ xy_bound·I`` act on the normalised variables.
+        """
         A, B1, B2, C1, C2, D11, D12, D21, _ = blk
         n = A.shape[0]
+        T1 = np.eye(n) if T1 is None else np.asarray(T1, float)
+        T2 = np.eye(self.nu) if T2 is None else np.asarray(T2, float)
+        self.T1, self.T2 = T1, T2
         Na, Nb = N12[:n], N12[n:]
         Nc, Nd = N21[:n], N21[n:]
         # N12ᵀ[[AR + RAᵀ, RC1ᵀ], [C1R, -γI]]N12 = sym((NaᵀA + NbᵀC1) R Na) - γ NbᵀNb
         H1 = Na.T @ A + Nb.T @ C1
-        self.par["K1"].value = np.kron(Na.T, H1)
+        self.par["K1"].value = np.kron(Na.T, H1) @ np.kron(T1, T1)
         self.par["G1"].value = Nb.T @ Nb
         self.par["Q1"].value = Na.T @ B1 + Nb.T @ D11
-        # N21ᵀ[[AᵀS + SA, SB1], [B1ᵀS, -γI]]N21 = sym(Ncᵀ S (A Nc + B1 Nd)) - γ NdᵀNd
+        # N21ᵀ[[AᵀS + SA, SB1], [B1ᵀS, -γI]]N21 = sym(Ncᵀ S (A Nc + B1 Nd)) - γ NdᵀNd,
+        # S = Eu S_uu Euᵀ (the known-state rows of Nc and of A Nc + B1 Nd vanish)
         H2 = A @ Nc + B1 @ Nd
-        self.par["K2"].value = np.kron(H2.T, Nc.T)
+        ET2 = self.Eu @ T2
+        self.par["K2"].value = np.kron(H2.T, Nc.T) @ np.kron(ET2, ET2)
         self.par["G2"].value = Nd.T @ Nd
         self.par["Q2"].value = Nc.T @ C1.T + Nd.T @ D11.T
+        self.par["T1"].value = T1
+        self.par["T2"].value = T2
+        self.par["Ec"].value = np.linalg.solve(T1, self.Eu) @ np.linalg.inv(T2).T
+
+    def normalisers(self):
+        """``(T1, T2)`` that make the current solution's ``R``, ``S_uu`` the identity.
+
+        Symmetric square roots of the solution (eigenvalues floored at 1e-12 of the largest);
+        ``None`` if there is no solution.
+        """
+        if self.Rt.value is None or self.St.value is None:
+            return None
+
+        def root(T, M):
+            M = T @ (0.5 * (M + M.T)) @ T.T
+            lam, V = np.linalg.eigh(0.5 * (M + M.T))
+            top = max(float(lam.max(initial=0.0)), 1e-300)
+            lam = np.maximum(lam, 1e-12 * top)
+            return (V * np.sqrt(lam)[None, :]) @ V.T
+
+        return root(self.T1, self.Rt.value), root(self.T2, self.St.value)
 
     def minimise(self, solver_options=None):
-        """``(status, γ*, wall_s)``."""
+        """``(status, γ*, wall_s)``; γ* is None unless the solver returned a solution."""
         status, t, _ = _solve(self.prob, solver_options)
         g = self.gamma.value
+        if status not in ("optimal", "optimal_inaccurate"):
+            g = None     # cvxpy keeps the previous solve's values after a solver error
         return status, (None if g is None else float(g)), t
 
 
@@ -855,24 +903,68 @@ def _dims(pp: _Prepared):
     return (b.A.shape[0], b.B1.shape[1], b.C1.shape[0], b.C2.shape[0], b.B2.shape[1])
 
 
-def _elimination_gamma(pp: _Prepared, ws: HinfWorkspace, solver_options):
-    """γ* of the elimination LMIs; re-solved with z scaled by 2^k ~ γ* if γ* is far from 1."""
+_OK = ("optimal", "optimal_inaccurate")
+#: Re-solves of the elimination LMIs in variables normalised by the previous solution.
+ELIMINATION_REFINEMENTS = 2
+
+
+def _elimination_gamma(pp: _Prepared, ws: HinfWorkspace, solver_options, *,
+                       normalisers=None, refinements: int = ELIMINATION_REFINEMENTS,
+                       return_normalisers: bool = False):
+    """γ* of the elimination LMIs.
+
+    z is scaled by 2^k ~ γ* if γ* is far from 1.  Then the LMIs are re-solved up to
+    ``refinements`` times in variables normalised by the previous solution
+    (``R = T1 Rt T1ᵀ``, ``S_uu = T2 St T2ᵀ`` with ``T1 = R^½``, ``T2 = S_uu^½``), an exact change of
+    variables that removes the decades between the entries of R and S (slow unstable modes,
+    cheap control); a re-solve replaces the estimate only if the solver reports ``optimal``
+    or the earlier one was not.  ``normalisers`` (from an earlier, similar plant) is the first
+    try; if that solve fails, the identity is used.
+    """
     b = pp.blk_a0
     N12, N21 = EliminationProblem.kernels(b)
     prob = ws.elimination(b.A.shape[0], b.B1.shape[1], b.C1.shape[0], N12.shape[1],
                           N21.shape[1], pp.known)
-    prob.set_data(b, N12, N21)
-    status, g, t = prob.minimise(solver_options)
+    t = 0.0
+    cz = 1.0
+    bz, N12z = b, N12
+
+    def run(T):
+        nonlocal t
+        try:
+            prob.set_data(bz, N12z, N21, *(T if T is not None else (None, None)))
+        except np.linalg.LinAlgError:
+            return "normaliser_singular", None, None
+        st, g, dt = prob.minimise(solver_options)
+        t += dt
+        if g is None or st not in _OK:
+            return st, None, None
+        return st, g * cz, prob.normalisers()
+
+    status, g, T = run(normalisers)
+    if g is None and normalisers is not None:
+        status, g, T = run(None)
     if g is not None and g > 0 and not (0.125 <= g <= 8.0):
-        cz = _scaling.pow2(g)
-        bz = b._replace(C1=b.C1 / cz, D11=b.D11 / cz, D12=b.D12 / cz)
-        N12z = scipy.linalg.null_space(np.hstack([bz.B2.T, bz.D12.T]))
-        if N12z.shape[1] == N12.shape[1]:
-            prob.set_data(bz, N12z, N21)
-            st2, g2, t2 = prob.minimise(solver_options)
-            t += t2
-            if g2 is not None and st2 in ("optimal", "optimal_inaccurate"):
-                status, g = st2, g2 * cz
+        cz_new = _scaling.pow2(g)
+        bz_new = b._replace(C1=b.C1 / cz_new, D11=b.D11 / cz_new, D12=b.D12 / cz_new)
+        N12n = scipy.linalg.null_space(np.hstack([bz_new.B2.T, bz_new.D12.T]))
+        if N12n.shape[1] == N12.shape[1]:
+            cz, bz, N12z = cz_new, bz_new, N12n
+            st2, g2, T2 = run(None)
+            if g2 is not None:
+                status, g, T = st2, g2, T2
+            else:
+                cz, bz, N12z = 1.0, b, N12
+    for _ in range(refinements if g is not None else 0):
+        if T is None:
+            break
+        st2, g2, T2 = run(T)
+        if g2 is None:
+            break
+        if st2 == "optimal" or status != "optimal":
+            status, g, T = st2, g2, T2
+    if return_normalisers:
+        return status, g, t, (T if cz == 1.0 else None)
     return status, g, t
 
 
@@ -1169,10 +1261,15 @@ def maximize_parameter(make_plant: Callable[[float], GeneralizedPlant], lo: floa
                             f"{type(gp).__name__}")
         return gp
 
+    warm = {"T": None}
+
     def feasible(rho):
         ts = time.perf_counter()
         pp = _prepare(plant_of(rho), None, None, omega, known_states)
-        status, g, _ = _elimination_gamma(pp, ws, solver_options)
+        status, g, _, T = _elimination_gamma(pp, ws, solver_options, normalisers=warm["T"],
+                                             return_normalisers=True)
+        if T is not None:
+            warm["T"] = T
         # an inaccurate solve still bounds γ* well away from the threshold; near it the
         # final synthesis (re-checked) has the last word
         feas = g is not None and status in ("optimal", "optimal_inaccurate") and g < gamma

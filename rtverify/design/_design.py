@@ -205,10 +205,21 @@ def max_rho(weights: MixedSensitivityWeights, *, route: str = "riccati", scaled:
         from lmi.synthesis import maximize_parameter
 
         kw = {"solver_options": solver_options} if solver_options else {}
-        res = maximize_parameter(lambda r: GeneralizedPlant(W.with_(rho=r).plant(), 1, 1, omega=1.0),
+        # W1's states are driven by e = y alone, so they are known to the controller; telling
+        # the LMI so keeps its optimum attained (see docs/lmi.md, "Known states").
+        known = tuple(range(2, 2 + W.m1))
+        res = maximize_parameter(lambda r: GeneralizedPlant(W.with_(rho=r).plant(), 1, 1, omega=1.0,
+                                                            known_states=known),
                                  1e-2, hi * (1 - 1e-6), gamma=1.0, rtol=max(rtol, 1e-4), **kw)
         if res.value is None:
             raise RuntimeError(f"LMI rho search failed: {res.status}")
+        if res.status != "certified":
+            # the bisection value is only an LMI-feasibility estimate; without a certified
+            # controller near it the LMI route has not verified any rho
+            raise RuntimeError(f"LMI rho search: bisection gives rho = {float(res.value):.6g}, "
+                               f"but no certified controller was found below it (status "
+                               f"{res.status!r}); known limitation for small eps_rel/w2_rel, "
+                               f"see docs/design.md")
         return RhoSearch(rho=float(res.value),
                          rho_upper=math.nan if res.upper is None else float(res.upper),
                          iterations=int(res.solves), route="lmi", scaled=scaled)

@@ -264,9 +264,18 @@ def test_w2_has_no_perceptible_influence(w0):
 
 # ---------------------------------------------------------------- LMI route vs Riccati
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="lmi.synthesis minimises to γ* ≈ 3.2 on this plant where a "
-                   "Riccati controller achieves 0.99 (reproducer in docs/design.md)")
 @pytest.mark.parametrize("w0", [200.0, 400.0, 800.0])
 def test_lmi_rho_matches_riccati(w0):
+    # eps_rel = w2_rel = 1e-2: bisection and certified controller (max_rho raises otherwise)
+    W = MixedSensitivityWeights(w0, eps_rel=1e-2, w2_rel=1e-2)
+    assert max_rho(W, route="lmi").rho == pytest.approx(max_rho(W).rho, rel=5e-3)
+
+
+@pytest.mark.xfail(strict=True, raises=RuntimeError,
+                   reason="at the design defaults (eps_rel = w2_rel = 1e-4) the LMI bisection "
+                          "agrees with Riccati to 0.03 %, but the change-of-variables synthesis "
+                          "fails in Clarabel, so no certified controller (docs/design.md)")
+@pytest.mark.parametrize("w0", [200.0, 400.0, 800.0])
+def test_lmi_rho_matches_riccati_defaults(w0):
     W = MixedSensitivityWeights(w0)
     assert max_rho(W, route="lmi").rho == pytest.approx(max_rho(W).rho, rel=5e-3)
