@@ -114,29 +114,53 @@ def cmd_simulate(args) -> int:
     if args.t_end <= 1.0:
         opts["t_metric_start_s"] = 0.5 * args.t_end
     try:
-        options = SimulationOptions(**opts)
+        SimulationOptions(**opts)
     except ValueError as exc:
         raise UsageError(f"argument --dt: {exc}") from None
+    if args.t_end >= 2.0:
+        opts["record_stride"] = 5     # for the growth test of the instability criterion
+    options = SimulationOptions(**opts)
     wall0 = time.perf_counter()
     res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
     row = res.row(0)
+    # The documented instability criterion (rtverify.certify.simulated_instability): diverged,
+    # contact lost (a bounded limit cycle bouncing on the disk is not a stabilised loop), or a
+    # growing deviation from the 1-periodic steady state over the last second.
+    growing = False
+    if res.trajectories is not None and row["stable"]:
+        from rtverify.certify import simulated_instability
+        growing = bool(simulated_instability(res)[0]) and not row["contact_lost"]
+    if not row["stable"]:
+        status = "diverged"
+    elif row["contact_lost"]:
+        status = "contact_lost"
+    elif growing:
+        status = "growing"
+    else:
+        status = "stable"
+    stable = status == "stable"
+    metrics = ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_position_m",
+               "max_force_N")
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
         "delta_rad_s": args.delta, "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
-        "dt_s": res.dt_s, "order": ctrl.order,
-        **{k: row[k] for k in ("stable", "status", "diverged_at_s", "contact_lost",
-                               "rms_position_m", "rms_force_N", "rms_position_euclid_m",
-                               "max_position_m", "max_force_N")},
+        "dt_s": res.dt_s, "order": ctrl.order, "stable": stable, "status": status,
+        "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
+        **{k: (row[k] if stable else None) for k in metrics},
+        "bounded_rms_force_N": row["rms_force_N"],
         "wall_s": time.perf_counter() - wall0,
     }
     lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s, tau_m = {args.tau_m:g} s: "
-             f"{row['status']}" + (" (contact lost)" if row["contact_lost"] else "")]
-    if row["stable"]:
+             f"{status}"]
+    if stable:
         lines.append(f"  RMS tangential position error {row['rms_position_m']:.4e} m")
         lines.append(f"  RMS normal force error        {row['rms_force_N']:.4e} N")
         lines.append(f"  RMS Euclidean position error  {row['rms_position_euclid_m']:.4e} m")
-    else:
+    elif status == "diverged":
         lines.append(f"  diverged at t = {row['diverged_at_s']:.4g} s")
+    else:
+        lines.append(f"  not stabilised ({status}); RMS force error of the bounded run "
+                     f"{row['rms_force_N']:.4g} N")
     _emit(args, payload, lines)
     return 0
 

@@ -41,3 +41,21 @@ def test_bad_arguments_exit_2_with_one_line(args, name):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and name in lines[0], proc.stderr
     assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("omega0, delta, status", [
+    ("3000", "1e6", "diverged"),          # far beyond every limit
+    ("400", "1e3", "contact_lost"),       # literal delta: a bounded limit cycle off the disk
+    ("915", "inf", "growing"),            # just above the Floquet limit (~905 rad/s)
+    ("890", "inf", "stable"),             # just below it
+])
+def test_simulate_instability_criterion(capsys, omega0, delta, status):
+    assert main(["simulate", "--controller", "pd", "--omega0", omega0, "--tau-m", "0.0025",
+                 "--delta", delta, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == status
+    assert out["stable"] is (status == "stable")
+    if status != "stable":
+        assert out["rms_force_N"] is None and out["rms_position_m"] is None
+    else:
+        assert 0 < out["rms_force_N"] < 1.0
