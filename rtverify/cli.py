@@ -143,7 +143,8 @@ def cmd_simulate(args) -> int:
                "max_force_N")
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
-        "delta_rad_s": args.delta, "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
+        "delta_rad_s": _json_float(args.delta), "ideal_derivative": args.delta == math.inf,
+        "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
         "dt_s": res.dt_s, "order": ctrl.order, "stable": stable, "status": status,
         "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
         **{k: (row[k] if stable else None) for k in metrics},
@@ -201,7 +202,7 @@ def cmd_certify(args) -> int:
         raise UsageError("argument command: 'certify' is not yet available") from None
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
-               "delta_rad_s": args.delta, "tau_max_s": _json_float(res.tau_max_s),
+               "delta_rad_s": _json_float(args.delta), "tau_max_s": _json_float(res.tau_max_s),
                "crossing_rad_s": _json_float(getattr(res, "crossing_rad_s", None)),
                "certified": bool(res.certified), "method": str(res.method),
                "status": str(getattr(res, "status", ""))}
@@ -220,7 +221,8 @@ def cmd_limit(args) -> int:
     res = stability_limit(args.controller, args.tau_m, delta_rad_s=args.delta)
     keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
             "omega0_max_floquet_rad_s")
-    payload = {"controller": args.controller, "tau_m_s": args.tau_m, "delta_rad_s": args.delta,
+    payload = {"controller": args.controller, "tau_m_s": args.tau_m,
+               "delta_rad_s": _json_float(args.delta),
                **{k: _json_float(getattr(res, k, None)) for k in keys}}
     lines = [f"{args.controller} at tau_m = {args.tau_m:g} s:"] + [
         f"  {k} = {payload[k]}" for k in keys]
