@@ -10,7 +10,10 @@ make_controller, DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS
     Controllers by kind; the default PD tame-differentiator pole.
 lag_margin, LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
 pd_omega0_limit_closed_form, loop_polynomials, controller_polynomials, routh_unstable_count
-    Exact imaginary-axis crossings of p0(s) + τ p1(s), exact Routh / Sturm certification.
+    Imaginary-axis crossings of A(τ) from the state space (Kronecker-sum pencil, polished on
+    τ(jω)), exact Routh / Sturm certification in rational arithmetic.
+lag_interval_certificate, interval_certificate_over_kappa, LagIntervalCertificate
+    Exact proof of stability for every τ_m in [τ_a, τ_b] (no stability at τ = 0 needed).
 omega0_limit_analytic, omega0_limit_lmi, omega0_limit_floquet, omega0_limit_simulated,
 simulated_instability
     The individual routes to the ω0 limit.
@@ -31,7 +34,9 @@ from rtverify.certify._linear import (ControllerBatch, FrozenConfiguration, clos
                                       held_equilibrium, held_reference_params, kappa_range,
                                       kappa_rate_bound, normal_axis_affine, normal_axis_matrix,
                                       task_coordinates_transform, trajectory_configurations)
-from rtverify.certify._margin import (LagMargin, controller_polynomials, lag_margin,
+from rtverify.certify._margin import (LagIntervalCertificate, LagMargin, controller_polynomials,
+                                      interval_certificate_over_kappa, lag_interval_certificate,
+                                      lag_margin,
                                       loop_polynomials, margin_over_kappa,
                                       pd_lag_margin_closed_form, pd_omega0_limit_closed_form,
                                       routh_unstable_count)
@@ -48,7 +53,8 @@ __all__ = [
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",
     "pd_omega0_limit_closed_form", "loop_polynomials", "controller_polynomials",
-    "routh_unstable_count",
+    "routh_unstable_count", "LagIntervalCertificate", "lag_interval_certificate",
+    "interval_certificate_over_kappa",
     "omega0_limit_analytic", "omega0_limit_lmi", "omega0_limit_floquet",
     "omega0_limit_simulated", "simulated_instability",
     "robust_stability_lmi", "LmiStability", "lmi_library_crosscheck",

@@ -23,13 +23,15 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
+import scipy.linalg as sla
 
 from rtverify.closedloop import ForceController
 
 __all__ = [
     "LagMargin", "controller_polynomials", "loop_polynomials", "lag_margin",
     "pd_lag_margin_closed_form", "pd_omega0_limit_closed_form", "routh_unstable_count",
-    "margin_over_kappa",
+    "margin_over_kappa", "LagIntervalCertificate", "lag_interval_certificate",
+    "interval_certificate_over_kappa",
 ]
 
 
@@ -161,6 +163,179 @@ def _crossings_float(p0: np.ndarray, p1: np.ndarray) -> list[tuple[float, float]
     return sorted(out)
 
 
+# ----------------------------------------------------------------------------- state space
+def _loop_affine(controller: ForceController, kappa: float, lag: bool):
+    """A0, A1 of A(θ) = A0 + θ A1 (normal axis, K_e = 1 so no 10⁶ factors appear)."""
+    from rtverify.certify._linear import normal_axis_affine
+
+    return normal_axis_affine(controller, kappa, stiffness_N_per_m=1.0,
+                              lag_on_force_compensation=lag)
+
+
+def _nominal_matrix(controller: ForceController) -> np.ndarray:
+    """State matrix of the design loop (τ_m = 0), states ``[x_n, ẋ_n, z]``; char. poly = p0."""
+    c = controller
+    n = c.order
+    A = np.zeros((2 + n, 2 + n))
+    A[0, 1] = 1.0
+    A[1, 0] = -c.D
+    A[1, 1] = -c.D_dot
+    if n:
+        A[1, 2:] = -c.C
+        A[2:, 2:] = c.A
+        A[2:, 0] = c.B
+    return A
+
+
+def _balanced_eigvals(A: np.ndarray) -> np.ndarray:
+    """Eigenvalues after a diagonal (power-of-2, exact) balancing."""
+    if A.size == 0:
+        return np.zeros(0, complex)
+    Ab = sla.matrix_balance(A, permute=False)[0]
+    return np.linalg.eigvals(Ab)
+
+
+def _max_re(A0, A1, tau):
+    return float(np.max(_balanced_eigvals(A0 + A1 / tau).real))
+
+
+def _polish_crossing(A0, A1, tau0, iters=8):
+    """Newton on Re λ(θ) for the eigenvalue nearest the positive imaginary axis.
+
+    Returns (τ, ω) when it converges to |Re λ| ≤ 1e-10 |λ| with θ > 0, else None.
+    """
+    th = 1.0 / tau0
+    for _ in range(iters):
+        A = A0 + th * A1
+        Ab, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+        w, vl, vr = sla.eig(Ab, left=True, right=True)
+        mask = w.imag > 1e-12 * np.max(np.abs(w))
+        if not np.any(mask):
+            return None
+        idx = np.flatnonzero(mask)
+        k = idx[np.argmin(np.abs(w[idx].real) / np.abs(w[idx]))]
+        lam = w[k]
+        x, y = vr[:, k], vl[:, k]
+        A1b = (A1 / sc[None, :]) * sc[:, None]          # D⁻¹ A1 D, as Ab = D⁻¹ A D
+        dl = (y.conj() @ A1b @ x) / (y.conj() @ x)
+        if abs(lam.real) <= 1e-13 * abs(lam):
+            break
+        if dl.real == 0:
+            return None
+        step = lam.real / dl.real
+        th_new = th - step
+        if not (th_new > 0 and math.isfinite(th_new)) or not 0.1 * th <= th_new <= 10 * th:
+            return None
+        th = th_new
+        if abs(step) <= 1e-15 * th:
+            break
+    A = A0 + th * A1
+    w = _balanced_eigvals(A)
+    up = w[w.imag > 0]
+    if up.size == 0:
+        return None
+    k = int(np.argmin(np.abs(up.real) / np.abs(up)))
+    if abs(up[k].real) > 1e-9 * abs(up[k]):
+        return None
+    return 1.0 / th, float(up[k].imag)
+
+
+def _loop_tau_of_s(controller: ForceController, kappa: float, lag: bool):
+    """τ(s) = −(s² + K(s)) / (s³ + κ' s): p(s, τ) = 0 ⇔ τ = τ(s) (K from the state space)."""
+    c = controller
+    n = c.order
+    if n:
+        Ab, (sc, _) = sla.matrix_balance(c.A, permute=False, separate=True)
+        Bb, Cb = c.B / sc, c.C * sc
+    kap = float(kappa) if lag else 0.0
+
+    def tau_of(s):
+        K = c.D + c.D_dot * s
+        if n:
+            K = K + Cb @ np.linalg.solve(s * np.eye(n) - Ab, Bb)
+        return -(s * s + K) / (s**3 + kap * s)
+    return tau_of
+
+
+def _refine_crossing(controller, kappa, lag, tau0, w0):
+    """Polish a crossing (τ, ω) on Im τ(jω) = 0, a scalar root in ω (well conditioned)."""
+    from scipy.optimize import brentq
+
+    tau_of = _loop_tau_of_s(controller, kappa, lag)
+
+    def h(w):
+        t = tau_of(1j * w)
+        return t.imag / abs(t)
+    try:
+        h0 = h(w0)
+        if h0 == 0:
+            return tau0, w0
+        for d in (1e-9, 1e-7, 1e-5, 1e-3):
+            lo, hi = w0 * (1 - d), w0 * (1 + d)
+            hl, hh = h(lo), h(hi)
+            if (hl < 0) != (hh < 0):
+                w = brentq(h, lo, hi, xtol=1e-16 * w0, rtol=4 * np.finfo(float).eps)
+                t = tau_of(1j * w).real
+                if t > 0 and abs(t - tau0) <= 1e-3 * tau0:
+                    return float(t), float(w)
+                break
+    except (np.linalg.LinAlgError, ZeroDivisionError, ValueError, FloatingPointError):
+        pass
+    return tau0, w0
+
+
+def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0):
+    """Imaginary-axis crossings (τ > 0, ω > 0) of A(τ) = A0 + A1/τ from the state space.
+
+    A root pair λ_i + λ_j = 0 of A(τ) makes the Kronecker sum τ(A0⊕A0) + (A1⊕A1) singular,
+    a generalised eigenvalue problem in τ (after diagonal balancing); its real positive
+    eigenvalues are the candidates (they include real pairs ±σ, which are discarded). A scan
+    of max Re λ on a logarithmic τ grid adds a bracket for every sign change, as a safety
+    net for a singular pencil. Each candidate is polished by Newton's method on Re λ(θ)
+    and kept only if an eigenvalue of A(τ) then lies on the imaginary axis to 1e-9.
+    """
+    N = A0.shape[0]
+    th_ref = 400.0
+    _, (sc, _) = sla.matrix_balance(np.abs(A0) + th_ref * np.abs(A1), permute=False,
+                                    separate=True)
+    B0 = (A0 / sc[None, :]) * sc[:, None]
+    B1 = (A1 / sc[None, :]) * sc[:, None]
+    I = np.eye(N)
+    K0 = np.kron(B0, I) + np.kron(I, B0)
+    K1 = np.kron(B1, I) + np.kron(I, B1)
+    cands = []
+    try:
+        ab = sla.eig(K1, -K0, right=False, homogeneous_eigvals=True)
+        al, be = ab[0], ab[1]
+        ok = np.abs(be) > 1e-14 * np.abs(al)
+        tau = al[ok] / be[ok]
+        for t in tau:
+            if t.real > 0 and abs(t.imag) <= 1e-6 * abs(t) and t.real < 1e6:
+                cands.append(float(t.real))
+    except (np.linalg.LinAlgError, ValueError):
+        pass
+    grid = np.logspace(-6, math.log10(tau_max_search), 80)
+    f = np.array([_max_re(A0, A1, t) for t in grid])
+    for i in range(grid.size - 1):
+        if (f[i] < 0) != (f[i + 1] < 0):
+            from scipy.optimize import brentq
+            try:
+                cands.append(float(brentq(lambda t: _max_re(A0, A1, t), grid[i], grid[i + 1],
+                                          xtol=1e-14, rtol=1e-12)))
+            except ValueError:
+                cands.append(float(math.sqrt(grid[i] * grid[i + 1])))
+    out = []
+    for t in sorted(set(cands)):
+        try:
+            r = _polish_crossing(A0, A1, t)
+        except (np.linalg.LinAlgError, ValueError):
+            r = None
+        if r is not None and not any(abs(r[0] - o[0]) <= 1e-9 * o[0] and
+                                     abs(r[1] - o[1]) <= 1e-7 * max(o[1], 1.0) for o in out):
+            out.append(r)
+    return sorted(out)
+
+
 # ----------------------------------------------------------------------------- exact checks
 def routh_unstable_count(coeffs_desc) -> int | None:
     """Number of right-half-plane roots by the Routh array in exact arithmetic.
@@ -224,29 +399,52 @@ def _exact_polys(controller: ForceController, kappa: float, lag: bool):
     return p0, p1
 
 
-def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6) -> dict:
+def _exact_data(controller, kappa, lag):
+    """Exact p0, p1 (sympy Poly in s), the τ-resultant Res_u(E, O)(t) and helpers."""
     import sympy as sp
 
     p0, p1 = _exact_polys(controller, kappa, lag)
     deg = max(p0.degree(), p1.degree())
+    c0 = [Fraction(0)] * (deg + 1 - len(p0.all_coeffs())) + \
+        [Fraction(int(x.p), int(x.q)) for x in p0.all_coeffs()]
+    c1 = [Fraction(0)] * (deg + 1 - len(p1.all_coeffs())) + \
+        [Fraction(int(x.p), int(x.q)) for x in p1.all_coeffs()]
 
     def coeffs(tau):
-        c0 = [Fraction(int(x.p), int(x.q)) for x in p0.all_coeffs()]
-        c1 = [Fraction(int(x.p), int(x.q)) for x in p1.all_coeffs()]
-        c0 = [Fraction(0)] * (deg + 1 - len(c0)) + c0
-        c1 = [Fraction(0)] * (deg + 1 - len(c1)) + c1
         return [a + tau * b for a, b in zip(c0, c1)]
 
-    checks = {"nominal_stable": routh_unstable_count(coeffs(Fraction(0))) == 0}
     u, t = sp.symbols("u t")
     ca = [p0.coeff_monomial(p0.gen**k) + t * p1.coeff_monomial(p1.gen**k) for k in range(deg + 1)]
     E = sp.Poly(sum(ca[k] * (-1) ** (k // 2) * u ** (k // 2) for k in range(0, deg + 1, 2)), u)
     O = sp.Poly(sum(ca[k] * (-1) ** ((k - 1) // 2) * u ** ((k - 1) // 2)
                     for k in range(1, deg + 1, 2)), u)
     res = sp.Poly(sp.resultant(E, O, u), t)
-    const = ca[0]
-    checks["constant_term_nonzero"] = bool(sp.Poly(const, t).eval(0) != 0) and \
-        sp.Poly(const, t).degree() <= 0
+    const = sp.Poly(ca[0], t)
+    const_ok = bool(const.eval(0) != 0) and const.degree() <= 0
+    return coeffs, res, const_ok
+
+
+def _rat(x):
+    import sympy as sp
+
+    f = Fraction(x)
+    return sp.Rational(f.numerator, f.denominator)
+
+
+def _count_in(res, lo, hi) -> int | None:
+    """Real roots of the resultant in the closed interval [lo, hi] (exact Sturm count)."""
+    if res.is_zero:
+        return None
+    return int(res.count_roots(_rat(lo), _rat(hi)))
+
+
+def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> dict:
+    """Exact checks of a claimed margin τ_max (see the module docstring)."""
+    import sympy as sp
+
+    coeffs, res, const_ok = _exact_data(controller, kappa, lag) if data is None else data
+    checks = {"nominal_stable": routh_unstable_count(coeffs(Fraction(0))) == 0,
+              "constant_term_nonzero": const_ok}
     if math.isinf(tau_max):
         tau_lo = Fraction(1)
         checks["stable_below"] = routh_unstable_count(coeffs(tau_lo)) == 0
@@ -266,8 +464,7 @@ def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6) -> dict:
         if res.is_zero:
             checks["crossings_below"] = None
         else:
-            lo = sp.Rational(tau_lo.numerator, tau_lo.denominator)
-            cnt = int(res.count_roots(0, lo))
+            cnt = int(res.count_roots(0, sp.Rational(tau_lo.numerator, tau_lo.denominator)))
             if res.eval(0) == 0:
                 cnt -= 1            # τ = 0 itself is not in (0, τ_lo]
             checks["crossings_below"] = cnt
@@ -275,6 +472,46 @@ def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6) -> dict:
         checks["tau_hi_s"] = float(tau_hi)
     checks["resultant_degree"] = int(res.degree()) if not res.is_zero else -1
     return checks
+
+
+def _checks_ok(checks) -> bool:
+    return bool(checks["nominal_stable"] and checks["stable_below"] and checks["unstable_above"]
+                and checks["crossings_below"] == 0 and checks["constant_term_nonzero"])
+
+
+def _exact_first_root(res, rel=1e-12):
+    """Smallest positive real root of the resultant, isolated exactly (float midpoint) or inf."""
+    import sympy as sp
+
+    if res.is_zero:
+        return None
+    r = res
+    if r.eval(0) == 0:                       # divide out the root at τ = 0
+        t = r.gen
+        while r.eval(0) == 0:
+            r = sp.Poly(sp.quo(r.as_expr(), t), t)
+    ivs = r.intervals(inf=0)
+    pos = sorted((Fraction(int(sp.Rational(a).p), int(sp.Rational(a).q)),
+                  Fraction(int(sp.Rational(b).p), int(sp.Rational(b).q))) for (a, b), _ in ivs
+                 if sp.Rational(b) > 0)
+    if not pos:
+        return math.inf
+    a, b = pos[0]
+    a = max(a, Fraction(0))
+    for _ in range(200):                    # bisection with exact sign evaluation
+        if b - a <= Fraction(rel) * b:
+            break
+        m = (a + b) / 2
+        va = r.eval(_rat(a)) if a > 0 else r.eval(0)
+        vm = r.eval(sp.Rational(m.numerator, m.denominator))
+        if vm == 0:
+            a = b = m
+            break
+        if (va > 0) == (vm > 0):
+            a = m
+        else:
+            b = m
+    return float((a + b) / 2)
 
 
 # ----------------------------------------------------------------------------- public
@@ -305,25 +542,186 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     if not 0 < rel_gap < 0.1:
         raise ValueError(f"`rel_gap` must be in (0, 0.1), got {rel_gap!r}")
     t0 = time.perf_counter()
-    p0, p1 = loop_polynomials(controller, kappa_1_s2,
-                              lag_on_force_compensation=lag_on_force_compensation)
-    nominal_ok = bool(np.all(np.real(np.roots(np.trim_zeros(p0, "f"))) < 0))
+    lag = lag_on_force_compensation
+    nominal_ok = bool(np.all(_balanced_eigvals(_nominal_matrix(controller)).real < 0))
+    data = None
+    if certify:                       # the exact Routh test decides, not the float eigenvalues
+        data = _exact_data(controller, kappa_1_s2, lag)
+        nominal_ok = routh_unstable_count(data[0](Fraction(0))) == 0
     if not nominal_ok:
-        return LagMargin(0.0, math.nan, "unstable_nominal", "crossing", float(kappa_1_s2),
+        return LagMargin(0.0, math.nan, "unstable_nominal",
+                         "crossing+exact" if certify else "crossing", float(kappa_1_s2),
                          {"nominal_stable": False}, time.perf_counter() - t0)
-    cr = _crossings_float(p0, p1)
+    A0, A1 = _loop_affine(controller, kappa_1_s2, lag)
+    cr = _crossings_ss(A0, A1)
     tau_max, w_c = (cr[0] if cr else (math.inf, math.nan))
+    if cr:
+        tau_max, w_c = _refine_crossing(controller, kappa_1_s2, lag, tau_max, w_c)
     method = "crossing"
     status = "not_certified"
     checks: dict = {}
     if certify:
         method = "crossing+exact"
-        checks = _exact_check(controller, kappa_1_s2, lag_on_force_compensation, tau_max, rel_gap)
-        ok = (checks["nominal_stable"] and checks["stable_below"] and checks["unstable_above"]
-              and checks["crossings_below"] == 0 and checks["constant_term_nonzero"])
-        status = "certified" if ok else "not_certified"
+        checks = _exact_check(controller, kappa_1_s2, lag, tau_max, rel_gap, data=data)
+        if not _checks_ok(checks):
+            # the float crossing may be off: take the first positive root of the exact
+            # τ-resultant instead (isolated in rational arithmetic) and check again
+            t_ex = _exact_first_root(data[1])
+            if t_ex is not None and t_ex != tau_max:
+                ch2 = _exact_check(controller, kappa_1_s2, lag, t_ex, rel_gap, data=data)
+                if _checks_ok(ch2):
+                    ch2["float_tau_max_s"] = tau_max
+                    checks, tau_max = ch2, t_ex
+                    r = _polish_crossing(A0, A1, t_ex) if math.isfinite(t_ex) else None
+                    w_c = r[1] if r is not None else math.nan
+                    method = "resultant+exact"
+        status = "certified" if _checks_ok(checks) else "not_certified"
     return LagMargin(float(tau_max), float(w_c), status, method, float(kappa_1_s2), checks,
                      time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class LagIntervalCertificate:
+    """Stability of the frozen normal-axis loop for every τ_m in a closed interval.
+
+    Attributes
+    ----------
+    status : str
+        ``"certified"`` (exact: p(·, τ_a) Hurwitz by Routh and the τ-resultant has no real
+        root in [τ_a, τ_b]), ``"unstable"`` (exact Routh finds an unstable τ in the interval,
+        ``checks["unstable_at_s"]``), or ``"not_certified"`` (with ``reason``).
+    tau_interval_s : (float, float)
+    kappa_1_s2 : float
+    max_real_part_1_s : float
+        Float diagnostic: largest Re λ of A(τ) on a 33-point τ grid of the interval (1/s).
+    reason : str
+    checks : dict
+    wall_s : float
+    """
+
+    status: str
+    tau_interval_s: tuple
+    kappa_1_s2: float
+    max_real_part_1_s: float
+    reason: str = ""
+    checks: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+
+    @property
+    def certified(self) -> bool:
+        """True when the exact checks proved stability on the whole interval."""
+        return self.status == "certified"
+
+
+def lag_interval_certificate(controller: ForceController, kappa_1_s2: float,
+                             tau_interval_s: tuple[float, float], *,
+                             lag_on_force_compensation: bool = True) -> LagIntervalCertificate:
+    """Prove the frozen loop stable for every τ_m ∈ [τ_a, τ_b] (exact arithmetic).
+
+    A root of p(s, τ) = p0 + τ p1 can reach the imaginary axis only where the τ-resultant
+    Res_u(E, O)(τ) vanishes (a pair λ_i + λ_j = 0), where p(0, τ) = 0, or where the leading
+    coefficient (∝ τ) vanishes. So: p(·, τ_a) Hurwitz (exact Routh), p(0, ·) ≠ 0 and no real
+    root of the resultant in [τ_a, τ_b] (exact Sturm count) ⇒ Hurwitz on the whole interval.
+    This needs no stability at τ = 0 (designs that are stable only for τ_m away from 0 are
+    judged correctly) and no float margin. Everything is exact for the rationalised
+    (dyadic) float data of the realisation that is simulated; no minimal realisation or
+    reduction is applied, so a near-cancelling or near-integrator mode is judged as it is.
+    """
+    t0 = time.perf_counter()
+    ta, tb = float(tau_interval_s[0]), float(tau_interval_s[1])
+    if not 0 < ta <= tb:
+        raise ValueError(f"`tau_interval_s` must satisfy 0 < lo <= hi, got {tau_interval_s!r}")
+    if not (kappa_1_s2 >= 0 and math.isfinite(kappa_1_s2)):
+        raise ValueError(f"`kappa_1_s2` must be finite and >= 0, got {kappa_1_s2!r}")
+    lag = lag_on_force_compensation
+    A0, A1 = _loop_affine(controller, kappa_1_s2, lag)
+    taus = np.linspace(ta, tb, 33)
+    mre = max(_max_re(A0, A1, t) for t in taus)
+    coeffs, res, const_ok = _exact_data(controller, kappa_1_s2, lag)
+    n_a = routh_unstable_count(coeffs(Fraction(ta)))
+    checks = {"routh_unstable_at_lo": n_a, "constant_term_nonzero": const_ok}
+    n_roots = _count_in(res, ta, tb)
+    checks["resultant_roots_in_interval"] = n_roots
+    checks["resultant_degree"] = int(res.degree()) if not res.is_zero else -1
+
+    def done(status, reason=""):
+        return LagIntervalCertificate(status, (ta, tb), float(kappa_1_s2), float(mre), reason,
+                                      checks, time.perf_counter() - t0)
+
+    if n_a is not None and n_a > 0:
+        checks["unstable_at_s"] = ta
+        return done("unstable", f"{n_a} right-half-plane root(s) at tau = {ta:.6g} s (exact Routh)")
+    for t in taus:                               # an exact witness of instability, if any
+        if _max_re(A0, A1, t) > 0:
+            n_t = routh_unstable_count(coeffs(Fraction(float(t))))
+            if n_t is not None and n_t > 0:
+                checks["unstable_at_s"] = float(t)
+                return done("unstable", f"{n_t} right-half-plane root(s) at tau = {t:.6g} s "
+                                        "(exact Routh)")
+    if n_a is None:
+        return done("not_certified", "degenerate Routh array at the lower end")
+    if not const_ok:
+        return done("not_certified", "p(0) vanishes")
+    if n_roots is None:
+        return done("not_certified", "identically vanishing resultant")
+    if n_roots:
+        return done("not_certified", f"{n_roots} possible crossing(s) in the interval "
+                                     "(real roots of the tau-resultant)")
+    return done("certified")
+
+
+def interval_certificate_over_kappa(controller: ForceController,
+                                    kappa_interval: tuple[float, float],
+                                    tau_interval_s: tuple[float, float], *, n_grid: int = 5,
+                                    lag_on_force_compensation: bool = True) -> dict:
+    """``lag_interval_certificate`` at ``n_grid`` configurations κ' plus the float-worst one.
+
+    The worst κ' is located by a float eigenvalue sweep over (τ, κ') (9 × 17 points, then
+    a bounded refinement). Each κ' point is an exact certificate; the continuum between the
+    points is covered by the LMI route, not here.
+
+    Returns
+    -------
+    dict
+        ``status`` (``certified`` iff every point is; ``unstable`` if any point is),
+        ``certificates`` (list of LagIntervalCertificate), ``kappa_worst_1_s2``,
+        ``max_real_part_1_s`` (sweep), ``reason``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    k0, k1 = float(kappa_interval[0]), float(kappa_interval[1])
+    if not 0 <= k0 <= k1:
+        raise ValueError(f"`kappa_interval` must satisfy 0 <= lo <= hi, got {kappa_interval!r}")
+    ta, tb = float(tau_interval_s[0]), float(tau_interval_s[1])
+    lag = lag_on_force_compensation
+    kg = np.linspace(k0, k1, 17) if k1 > k0 else np.array([k0])
+    tg = np.linspace(ta, tb, 9)
+
+    def worst_re(k):
+        A0, A1 = _loop_affine(controller, float(k), lag)
+        return max(_max_re(A0, A1, t) for t in tg)
+
+    f = np.array([worst_re(k) for k in kg])
+    i = int(np.argmax(f))
+    kw = float(kg[i])
+    if 0 < i < kg.size - 1:
+        r = minimize_scalar(lambda k: -worst_re(k), bounds=(kg[i - 1], kg[i + 1]),
+                            method="bounded")
+        if -r.fun > f[i]:
+            kw = float(r.x)
+    pts = sorted(set([float(k) for k in (np.linspace(k0, k1, n_grid) if k1 > k0 else [k0])]
+                     + [kw]))
+    certs = [lag_interval_certificate(controller, k, (ta, tb), lag_on_force_compensation=lag)
+             for k in pts]
+    if any(c.status == "unstable" for c in certs):
+        status = "unstable"
+    elif all(c.certified for c in certs):
+        status = "certified"
+    else:
+        status = "not_certified"
+    reason = "; ".join(f"kappa={c.kappa_1_s2:.6g}: {c.reason}" for c in certs if c.reason)
+    return {"status": status, "certificates": certs, "kappa_worst_1_s2": kw,
+            "max_real_part_1_s": float(np.max(f)), "reason": reason}
 
 
 def pd_lag_margin_closed_form(omega0_rad_s: float, delta_rad_s: float, kappa_1_s2: float, *,

@@ -5,9 +5,10 @@ Criterion (fixed before any number was computed)
 A design *qualifies* iff, for every τ_m ∈ [τ_lo, τ_hi] = [1/800, 1/200] s and every
 configuration along the circle,
 
-1. **analytic**: the exact lag margin τ_max of the frozen normal-axis loop of the evaluation
-   model (``rtverify.certify.margin_over_kappa``, Sturm/Routh-certified) satisfies
-   τ_max > τ_hi — stable on [0, τ_max) ⊇ [τ_lo, τ_hi];
+1. **analytic**: the frozen normal-axis loop of the evaluation model is proven stable for
+   every τ_m ∈ [τ_lo, τ_hi] in exact arithmetic (``interval_certificate_over_kappa``: exact
+   Routh at τ_lo, no real root of the τ-resultant in the interval, at 5 configurations
+   plus the float-worst one); τ_max (``margin_over_kappa``) is reported alongside;
 2. **LMI**: the parameter-dependent Lyapunov certificate over θ = 1/τ_m ∈ [200, 800] 1/s and
    κ' ∈ [κ_min, κ_max] with the actual rate bound (``robust_stability_lmi``) is certified
    and its stored matrices pass ``LmiStability.verify`` (re-check without the solver);
@@ -257,7 +258,8 @@ def _edge_members(cand, disturbance, cache, salt, kappa, tau_hi) -> list[Member]
 # ============================================================================ certificates
 def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
              lmi: bool = True) -> dict:
-    from rtverify.certify import margin_over_kappa, robust_stability_lmi
+    from rtverify.certify import (interval_certificate_over_kappa, margin_over_kappa,
+                                  robust_stability_lmi)
     from rtverify.design.candidates import closed_loop_bandwidth
 
     key = _key("cert", {"ctrl": controller_key(c), "kappa": [_f(k) for k in kappa],
@@ -269,10 +271,15 @@ def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
     t0 = time.perf_counter()
     try:
         m, _, _ = margin_over_kappa(c, kappa, certify=True)
-        tau_max, an_status = float(m.tau_max_s), m.status
+        tau_max, margin_status = float(m.tau_max_s), m.status
     except Exception as exc:  # noqa: BLE001
-        tau_max, an_status = 0.0, f"error: {type(exc).__name__}: {exc}"
-    analytic_ok = an_status == "certified" and tau_max > tau_hi
+        tau_max, margin_status = 0.0, f"error: {type(exc).__name__}: {exc}"
+    try:                                   # the criterion: exact proof on [τ_lo, τ_hi]
+        iv = interval_certificate_over_kappa(c, kappa, (tau_lo, tau_hi))
+        an_status, an_reason = iv["status"], iv["reason"]
+    except Exception as exc:  # noqa: BLE001
+        an_status, an_reason = f"error: {type(exc).__name__}", str(exc)
+    analytic_ok = an_status == "certified"
     lmi_status, lmi_ok = "not_run", False
     if lmi and analytic_ok:
         try:
@@ -293,6 +300,7 @@ def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
     except Exception:  # noqa: BLE001
         eig_max = math.nan
     row = {"tau_max_s": tau_max, "analytic_status": an_status, "analytic_ok": analytic_ok,
+           "analytic_reason": an_reason, "margin_status": margin_status,
            "lmi_status": lmi_status, "lmi_ok": lmi_ok, "bandwidth_rad_s": bw,
            "eig_sweep_max_re_1_s": eig_max,
            "cert_s": time.perf_counter() - t0}
@@ -404,6 +412,9 @@ def qualify_and_rank(members: pd.DataFrame, sims: pd.DataFrame, *,
     members : DataFrame
         One row per design: ``member_id``, ``candidate``, ``family``, ``baseline``, ``order``,
         ``tau_max_s``, ``analytic_ok``, ``lmi_ok``, ``bandwidth_rad_s``, and optionally
+        ``analytic_interval_ok`` (the exact interval certificate on [τ_lo, τ_hi]; when True the
+        analytic condition holds without τ_max > τ_hi, for designs stable only away from
+        τ = 0), and optionally
         ``converged`` (bool; missing means not yet checked = True). Any other column (e.g. a
         claimed RMS) is ignored.
     sims : DataFrame
@@ -449,7 +460,8 @@ def qualify_and_rank(members: pd.DataFrame, sims: pd.DataFrame, *,
     reasons = []
     for i, r in m.iterrows():
         why = []
-        if not (bool(r["analytic_ok"]) and float(r["tau_max_s"]) > tau_hi):
+        interval = "analytic_interval_ok" in m and bool(r["analytic_interval_ok"])
+        if not (bool(r["analytic_ok"]) and (interval or float(r["tau_max_s"]) > tau_hi)):
             why.append("analytic margin")
         if not bool(r["lmi_ok"]):
             why.append("LMI")
@@ -729,6 +741,9 @@ def _member_row(m: Member, cert: dict | None) -> dict:
             "tau_max_s": c.get("tau_max_s", 0.0), "analytic_status": c.get("analytic_status",
                                                                             "no design"),
             "analytic_ok": bool(c.get("analytic_ok", False)),
+            "analytic_interval_ok": bool(c.get("analytic_ok", False)),
+            "analytic_reason": c.get("analytic_reason", ""),
+            "margin_status": c.get("margin_status", ""),
             "lmi_status": c.get("lmi_status", "not_run"), "lmi_ok": bool(c.get("lmi_ok", False)),
             "bandwidth_rad_s": c.get("bandwidth_rad_s", math.nan),
             "eig_sweep_max_re_1_s": c.get("eig_sweep_max_re_1_s", math.nan)}
