@@ -74,6 +74,9 @@ class LmiStability:
     P2: np.ndarray = field(repr=False, default=None)
     scaling: np.ndarray = field(repr=False, default=None)
     wall_s: float = 0.0
+    transform: np.ndarray = field(repr=False, default=None)
+    eps: float | None = None
+    formulation: str = "balanced"
 
     @property
     def certified(self) -> bool:
@@ -89,9 +92,15 @@ class LmiStability:
         """
         if self.P0 is None:
             return False
-        verts, A1s, Aks = _scaled_vertices(controller, self.tau_interval_s,
-                                           self.kappa_interval_1_s2, stiffness_N_per_m,
-                                           self.scaling)
+        eps = eps if self.eps is None else self.eps
+        if self.transform is not None:
+            verts, A1s, Aks = _exact_vertices(controller, self.tau_interval_s,
+                                              self.kappa_interval_1_s2, stiffness_N_per_m,
+                                              self.transform, self.scaling[-1])
+        else:
+            verts, A1s, Aks = _scaled_vertices(controller, self.tau_interval_s,
+                                               self.kappa_interval_1_s2, stiffness_N_per_m,
+                                               self.scaling)
         ws = self.scaling[-1]
         rate = 0.0 if self.kappa_rate_1_s3 is None else self.kappa_rate_1_s3 / ws**3
         return _recheck(verts, A1s, Aks, self.P0, self.P1, self.P2, rate, eps)[0]
@@ -114,6 +123,123 @@ def _transformed(controller, k0, k1, Ke):
         Ti = np.linalg.inv(T)
         A0a, A1, A0b = T @ A0a @ Ti, T @ A1 @ Ti, T @ A0b @ Ti
     return A0a, A1, A0b
+
+
+# ------------------------------------------------------------------ exact-similarity coordinates
+def _frac_matrix(M):
+    from fractions import Fraction
+    return [[Fraction(float(x)) for x in row] for row in np.asarray(M, float)]
+
+
+def _frac_inverse(M):
+    """Exact inverse of a float matrix (Gauss–Jordan in rationals); None if singular."""
+    from fractions import Fraction
+    n = len(M)
+    a = [row[:] + [Fraction(int(i == j)) for j in range(n)] for i, row in enumerate(M)]
+    for k in range(n):
+        piv = max(range(k, n), key=lambda i: abs(a[i][k]))
+        if a[piv][k] == 0:
+            return None
+        a[k], a[piv] = a[piv], a[k]
+        pk = a[k][k]
+        a[k] = [x / pk for x in a[k]]
+        for i in range(n):
+            if i != k and a[i][k] != 0:
+                f = a[i][k]
+                a[i] = [x - f * y for x, y in zip(a[i], a[k])]
+    return [row[n:] for row in a]
+
+
+def _frac_mul(X, Y):
+    n, m, p = len(X), len(Y), len(Y[0])
+    return [[sum(X[i][k] * Y[k][j] for k in range(m) if X[i][k] and Y[k][j]) for j in range(p)]
+            for i in range(n)]
+
+
+def _exact_similarity(mats, T, scale):
+    """fl(T M T⁻¹ / scale) for each M, with T⁻¹ and the products exact (one rounding)."""
+    from fractions import Fraction
+    Tf = _frac_matrix(T)
+    Ti = _frac_inverse(Tf)
+    if Ti is None:
+        raise np.linalg.LinAlgError("singular transform")
+    sc = Fraction(float(scale))
+    out = []
+    for M in mats:
+        R = _frac_mul(_frac_mul(Tf, _frac_matrix(M)), Ti)
+        out.append(np.array([[float(x / sc) for x in row] for row in R]))
+    return out
+
+
+def _raw_affine(controller, k0, k1, Ke):
+    A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
+    A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
+    Ak = np.zeros_like(A1)
+    Ak[2, 1] = -1.0
+    return A0a, A1, A0b, Ak
+
+
+def _exact_vertices(controller, tau_interval, kappa_interval, Ke, T, ws):
+    """Vertices of T A T⁻¹ / ω_s computed exactly and rounded once (see ``_exact_similarity``)."""
+    k0, k1 = kappa_interval
+    t_lo, t_hi = tau_interval
+    A0a, A1, A0b, Ak = _raw_affine(controller, k0, k1, Ke)
+    B0a, B1, Bk = _exact_similarity([A0a, A1, Ak], T, ws)
+    verts = []
+    for t_ in sorted({1.0 / t_hi, 1.0 / t_lo}):
+        for kap in (k0, k1):
+            verts.append((t_ / ws, kap / ws**2, B0a + (kap - k0) * Bk + t_ * B1))
+    # A/ω_s = … + (θ/ω_s) A1s + (κ/ω_s²) Aks with A1s = ω_s B1, Aks = ω_s² Bk
+    return verts, B1 * ws, Bk * ws**2
+
+
+def _lyapunov_transform(controller, tau_interval, kappa_interval, Ke):
+    """A float T (used with its exact inverse) that makes the certificate well centred.
+
+    T = R D⁻¹ S T_z: T_z removes the controller's static response (z' = z + A_K⁻¹B_K e),
+    S = Qᵀ D_c⁻¹ puts the controller block in balanced real Schur form, D balances the
+    loop, and R = chol(X) with (A_c + σI)ᵀX + X(A_c + σI) = −I at the centre (σ = half the
+    smallest decay rate over the vertices), so that P ≈ I is a near-solution with slack ≈ 2σ.
+    Returns (T, ω_s, σ) or None when a vertex is not Hurwitz in floats.
+    """
+    k0, k1 = kappa_interval
+    t_lo, t_hi = tau_interval
+    th = sorted({1.0 / t_hi, 1.0 / t_lo})
+    ws = max(th)
+    A0a, A1, A0b, Ak = _raw_affine(controller, k0, k1, Ke)
+    n = controller.order
+    N = A1.shape[0]
+    T = np.eye(N)
+    if n:
+        if np.linalg.cond(controller.A) < 1e14:
+            T[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
+        _, (dc, _) = sla.matrix_balance(controller.A, permute=False, separate=True)
+        Ab = controller.A / dc[None, :] * dc[:, None]
+        _, Q = sla.schur(Ab, output="real")
+        S = np.eye(N)
+        S[3:, 3:] = Q.T / dc[None, :]
+        T = S @ T
+    Ti = np.linalg.inv(T)
+    Ac = T @ (0.5 * (A0a + A0b) + 0.5 * (th[0] + th[-1]) * A1) @ Ti / ws
+    _, (d, _) = sla.matrix_balance(Ac, permute=False, separate=True)
+    T = (T / d[:, None])
+    Ti = np.linalg.inv(T)
+    decay = math.inf
+    for t_ in th:
+        for A0 in (A0a, A0b):
+            ev = np.linalg.eigvals(T @ (A0 + t_ * A1) @ Ti / ws)
+            decay = min(decay, -float(np.max(ev.real)))
+    if not decay > 0:
+        return None
+    sigma = 0.5 * decay
+    Acb = T @ (0.5 * (A0a + A0b) + 0.5 * (th[0] + th[-1]) * A1) @ Ti / ws
+    X = sla.solve_continuous_lyapunov((Acb + sigma * np.eye(N)).T, -np.eye(N))
+    X = 0.5 * (X + X.T)
+    try:
+        R = np.linalg.cholesky(X).T
+    except np.linalg.LinAlgError:
+        return None
+    return R @ T, ws, sigma
 
 
 def _scaled_vertices(controller, tau_interval, kappa_interval, Ke, scaling):
@@ -180,6 +306,86 @@ def _recheck(verts, A1s, Aks, P0, P1, P2, rate, eps):
             worst = min(worst, slack)
             ok &= bool(slack >= 0)
     return ok, worst
+
+
+def _solve_sdp(verts, A1s, Aks, rate, eps, p_bound, with_P1, with_P2, opts):
+    """The SDP (feasibility with P ⪯ p_bound I, then minimum trace) and the float re-check.
+
+    Returns (status, worst slack, solver status, P0, P1, P2).
+    """
+    import warnings
+
+    import cvxpy as cp
+
+    n = A1s.shape[0]
+    Z = np.zeros((n, n))
+    I = np.eye(n)
+    P0 = cp.Variable((n, n), symmetric=True)
+    P1 = cp.Variable((n, n), symmetric=True) if with_P1 else None
+    P2 = cp.Variable((n, n), symmetric=True) if with_P2 else None
+
+    def Pat(th, kap):
+        return P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
+    cons = []
+    for th, kap, A in verts:
+        P = Pat(th, kap)
+        cons.append(P >> I)
+        for r in ((-rate, rate) if P2 is not None else (0.0,)):
+            L = A.T @ P + P @ A + (r * P2 if P2 is not None else 0)
+            cons.append(0.5 * (L + L.T) << -eps * I)
+    for Pk, Ak in ((P1, A1s), (P2, Aks)):
+        if Pk is not None:
+            Q = Ak.T @ Pk + Pk @ Ak
+            cons.append(0.5 * (Q + Q.T) >> 0)
+    bound = [Pat(th, kap) << p_bound * I for th, kap, _ in verts]
+    trace = sum(cp.trace(Pat(th, kap)) for th, kap, _ in verts)
+    best = ("solver_failed", -math.inf, "not run", None, None, None)
+    rank = {"certified": 3, "not_certified": 2, "infeasible": 1, "solver_failed": 0}
+    for prob in (cp.Problem(cp.Minimize(0), cons + bound), cp.Problem(cp.Minimize(trace), cons)):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                prob.solve(solver=cp.CLARABEL, **opts)
+            sstat = str(prob.status)
+        except Exception as exc:  # noqa: BLE001 - reported, never silent
+            res = ("solver_failed", -math.inf, f"error: {exc}", None, None, None)
+        else:
+            if sstat in ("infeasible", "infeasible_inaccurate"):
+                res = ("infeasible", -math.inf, sstat, None, None, None)
+            elif P0.value is None:
+                res = ("solver_failed", -math.inf, sstat, None, None, None)
+            else:
+                vals = [Z if V is None else 0.5 * (V.value + V.value.T) for V in (P0, P1, P2)]
+                ok, worst = _recheck(verts, A1s, Aks, *vals, rate, eps)
+                res = ("certified" if ok else "not_certified", float(worst), sstat, *vals)
+        if rank[res[0]] > rank[best[0]]:
+            best = res
+        if best[0] == "certified":
+            break
+    return best
+
+
+def _lyapunov_formulation(controller, tau_interval, kappa_interval, kappa_rate, Ke,
+                          parameter_dependent, p_bound, opts, common):
+    """Second rung of the ladder: exact-similarity Lyapunov coordinates, adaptive ε."""
+    from dataclasses import replace
+    (t_lo, t_hi), (k0, k1) = tau_interval, kappa_interval
+    try:
+        lt = _lyapunov_transform(controller, tau_interval, kappa_interval, Ke)
+    except (np.linalg.LinAlgError, ValueError):
+        lt = None
+    if lt is None:
+        return None
+    T, ws, sigma = lt
+    verts, A1s, Aks = _exact_vertices(controller, tau_interval, kappa_interval, Ke, T, ws)
+    rate = 0.0 if kappa_rate is None else float(kappa_rate) / ws**3
+    eps = float(min(1e-5, sigma))
+    st, worst, sstat, P0, P1, P2 = _solve_sdp(
+        verts, A1s, Aks, rate, eps, p_bound, parameter_dependent and t_lo < t_hi,
+        kappa_rate is not None and k0 < k1, opts)
+    c2 = dict(common, scaling=np.r_[np.ones(A1s.shape[0]), ws])
+    return LmiStability(st, min_margin=worst, solver_status=sstat, P0=P0, P1=P1, P2=P2,
+                        transform=T, eps=eps, formulation="lyapunov_exact", **c2)
 
 
 def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[float, float],
@@ -308,6 +514,15 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
                                      p_bound=p_bound, solver_options=solver_options)
         if again.certified:
             best = again
+    if best.status != "certified" and eps < 1e-2:
+        # third rung: exact-similarity Lyapunov coordinates (controller in balanced real
+        # Schur form, static response removed, P ≈ I near-solution), ε adapted to the
+        # slowest decay rate; the data are transformed exactly and rounded once
+        lya = _lyapunov_formulation(controller, (t_lo, t_hi), (k0, k1), kappa_rate_1_s3,
+                                    stiffness_N_per_m, parameter_dependent, p_bound, opts,
+                                    common)
+        if lya is not None and (lya.certified or best.status in ("solver_failed",)):
+            best = lya
     return replace(best, wall_s=time.perf_counter() - t0)
 
 

@@ -72,3 +72,23 @@ def test_shared_lmi_library_agrees():
     res = lmi_library_crosscheck(c, (1 / 800, 1 / 400), KR)
     assert res["pdl_kappa_min"].status != "certified"
     assert (lag_margin(c, KR[1]).tau_max_s > 1 / 400) == (res["pdl_kappa_max"].status == "certified")
+
+
+def test_lyapunov_exact_similarity_rung_certifies_and_verifies():
+    from dataclasses import replace
+
+    from rtverify.certify._lmi import _lyapunov_formulation
+
+    kap = tuple(kappa_range())
+    rate = kappa_rate_bound()
+    common = dict(tau_interval_s=(1 / 800, 1 / 200), kappa_interval_1_s2=kap,
+                  kappa_rate_1_s3=rate, parameter_dependent=True)
+    opts = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
+    c = pd_controller(400.0, 1e6)
+    r = _lyapunov_formulation(c, (1 / 800, 1 / 200), kap, rate, 1e6, True, 1e8, opts, common)
+    assert r.certified and r.formulation == "lyapunov_exact" and r.verify(c)
+    assert not replace(r, P0=-r.P0).verify(c)
+    assert not r.verify(pd_controller(900.0, 1e6))
+    # an unstable loop gets no transform at all
+    assert _lyapunov_formulation(pd_controller(900.0, 1e6), (1 / 800, 1 / 200), kap, rate, 1e6,
+                                 True, 1e8, opts, common) is None
