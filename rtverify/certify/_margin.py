@@ -284,14 +284,15 @@ def _refine_crossing(controller, kappa, lag, tau0, w0):
     return tau0, w0
 
 
-def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0):
+def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0,
+                  _scan: bool = False):
     """Imaginary-axis crossings (τ > 0, ω > 0) of A(τ) = A0 + A1/τ from the state space.
 
     A root pair λ_i + λ_j = 0 of A(τ) makes the Kronecker sum τ(A0⊕A0) + (A1⊕A1) singular,
     a generalised eigenvalue problem in τ (after diagonal balancing); its real positive
-    eigenvalues are the candidates (they include real pairs ±σ, which are discarded). A scan
-    of max Re λ on a logarithmic τ grid adds a bracket for every sign change, as a safety
-    net for a singular pencil. Each candidate is polished by Newton's method on Re λ(θ)
+    eigenvalues are the candidates (they include real pairs ±σ, which are discarded). Only if
+    none survives, a scan of max Re λ on a logarithmic τ grid adds a bracket for every sign
+    change (safety net for a singular pencil). Each candidate is polished by Newton's method on Re λ(θ)
     and kept only if an eigenvalue of A(τ) then lies on the imaginary axis to 1e-9.
     """
     N = A0.shape[0]
@@ -304,6 +305,18 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0):
     K0 = np.kron(B0, I) + np.kron(I, B0)
     K1 = np.kron(B1, I) + np.kron(I, B1)
     cands = []
+    scanned = _scan
+    if _scan:
+        grid = np.logspace(-6, math.log10(tau_max_search), 80)
+        f = np.array([_max_re(A0, A1, t) for t in grid])
+        for i in range(grid.size - 1):
+            if (f[i] < 0) != (f[i + 1] < 0):
+                from scipy.optimize import brentq
+                try:
+                    cands.append(float(brentq(lambda t: _max_re(A0, A1, t), grid[i], grid[i + 1],
+                                              xtol=1e-14, rtol=1e-12)))
+                except ValueError:
+                    cands.append(float(math.sqrt(grid[i] * grid[i + 1])))
     try:
         ab = sla.eig(K1, -K0, right=False, homogeneous_eigvals=True)
         al, be = ab[0], ab[1]
@@ -314,16 +327,6 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0):
                 cands.append(float(t.real))
     except (np.linalg.LinAlgError, ValueError):
         pass
-    grid = np.logspace(-6, math.log10(tau_max_search), 80)
-    f = np.array([_max_re(A0, A1, t) for t in grid])
-    for i in range(grid.size - 1):
-        if (f[i] < 0) != (f[i + 1] < 0):
-            from scipy.optimize import brentq
-            try:
-                cands.append(float(brentq(lambda t: _max_re(A0, A1, t), grid[i], grid[i + 1],
-                                          xtol=1e-14, rtol=1e-12)))
-            except ValueError:
-                cands.append(float(math.sqrt(grid[i] * grid[i + 1])))
     out = []
     for t in sorted(set(cands)):
         try:
@@ -333,6 +336,8 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0):
         if r is not None and not any(abs(r[0] - o[0]) <= 1e-9 * o[0] and
                                      abs(r[1] - o[1]) <= 1e-7 * max(o[1], 1.0) for o in out):
             out.append(r)
+    if not out and not scanned:
+        return _crossings_ss(A0, A1, tau_max_search, _scan=True)
     return sorted(out)
 
 
