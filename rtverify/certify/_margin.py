@@ -520,6 +520,27 @@ def _exact_first_root(res, rel=1e-12):
 
 
 # ----------------------------------------------------------------------------- public
+def _fast_float_crossing(controller, kappa, lag, A0, A1, rel=1e-3):
+    """Float-only fast path (≈ 0.5 ms): the first polynomial crossing, accepted only if the
+    loop's eigenvalues are stable at (1 − rel)·τ and unstable at (1 + rel)·τ; otherwise None
+    and the caller uses the state-space pencil (``_crossings_ss``), which is robust for
+    high-order, badly scaled controllers but ~50× slower. Certified margins never use this."""
+    try:
+        p0, p1 = loop_polynomials(controller, kappa, lag_on_force_compensation=lag)
+        cr = _crossings_float(p0, p1)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        return None
+    if not cr:
+        return None
+    tau, w = cr[0]
+    try:
+        if _max_re(A0, A1, tau * (1 - rel)) < 0 < _max_re(A0, A1, tau * (1 + rel)):
+            return tau, w
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+        pass
+    return None
+
+
 def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                lag_on_force_compensation: bool = True, certify: bool = True,
                rel_gap: float = 1e-6) -> LagMargin:
@@ -558,10 +579,14 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                          "crossing+exact" if certify else "crossing", float(kappa_1_s2),
                          {"nominal_stable": False}, time.perf_counter() - t0)
     A0, A1 = _loop_affine(controller, kappa_1_s2, lag)
-    cr = _crossings_ss(A0, A1)
-    tau_max, w_c = (cr[0] if cr else (math.inf, math.nan))
-    if cr:
-        tau_max, w_c = _refine_crossing(controller, kappa_1_s2, lag, tau_max, w_c)
+    fast = None if certify else _fast_float_crossing(controller, kappa_1_s2, lag, A0, A1)
+    if fast is not None:
+        tau_max, w_c = fast
+    else:
+        cr = _crossings_ss(A0, A1)
+        tau_max, w_c = (cr[0] if cr else (math.inf, math.nan))
+        if cr:
+            tau_max, w_c = _refine_crossing(controller, kappa_1_s2, lag, tau_max, w_c)
     method = "crossing"
     status = "not_certified"
     checks: dict = {}
