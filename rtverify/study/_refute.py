@@ -860,6 +860,7 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
             "per candidate, ranked by the worst-case RMS normal force error over the grid. "
             "Order per axis; $\\omega_b$ the bandwidth of $K/(s^2+K)$.}",
             "\\label{tab:refute}",
+            "\\resizebox{\\linewidth}{!}{%",
             "\\begin{tabular}{rllrrrrr}", "\\toprule",
             "& design & parameters & order & RMS force [N] & RMS pos. [\\textmu m] & "
             "$\\tau_{\\max}$ [ms] & $\\omega_b$ [rad/s] \\\\", "\\midrule",
@@ -869,7 +870,7 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
         body += ["\\midrule", "\\multicolumn{8}{l}{\\emph{same criterion, bandwidth "
                  f"$\\omega_b \\le {cap:.0f}$\\,rad/s (that of the best PD)}}}} \\\\"]
         body += block(ranking_bw)
-    body += ["\\bottomrule", "\\end{tabular}", "\\end{table}", ""]
+    body += ["\\bottomrule", "\\end{tabular}}", "\\end{table}", ""]
     return "\n".join(body)
 
 
