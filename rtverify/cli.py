@@ -86,19 +86,12 @@ def _study_params(args):
 
 
 def _force_controller(kind: str, omega0: float, delta):
-    """The per-axis force controller of ``kind`` designed at ``omega0``."""
+    """The per-axis force controller of ``kind`` designed at ``omega0`` (rtverify.design)."""
     from rtverify.closedloop import pd_controller
-    try:
-        from rtverify.design import design_controller
-    except ImportError:
-        design_controller = None
-    if kind == "pd" and (design_controller is None or delta is not None):
-        return pd_controller(omega0, delta if delta is not None else 1e3 * omega0), None
-    if design_controller is None:
-        raise UsageError(f"argument --controller: {kind!r} is not yet available "
-                         "(rtverify.design is not installed)")
-    options = {"delta_rad_s": delta} if (kind == "pd" and delta is not None) else {}
-    result = design_controller(kind, omega0, **options)
+    from rtverify.design import design_controller
+    if kind == "pd" and delta is not None:     # any δ, including ∞ (the ideal PD)
+        return pd_controller(omega0, delta), None
+    result = design_controller(kind, omega0)
     return result.force_controller, result
 
 
