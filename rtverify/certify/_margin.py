@@ -323,7 +323,7 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0,
         ok = np.abs(be) > 1e-14 * np.abs(al)
         tau = al[ok] / be[ok]
         for t in tau:
-            if t.real > 0 and abs(t.imag) <= 1e-6 * abs(t) and t.real < 1e6:
+            if t.real > 0 and abs(t.imag) <= 1e-6 * abs(t) and t.real < tau_max_search:
                 cands.append(float(t.real))
     except (np.linalg.LinAlgError, ValueError):
         pass
