@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -141,7 +142,11 @@ def stability_table(kinds=("pd", "hinf", "h2"), taus_s=PAPER_TAUS_S, *,
     if verbose:
         print(f"analytic + margins: {timing['analytic_s']:.2f} s", flush=True)
 
-    pool = ProcessPoolExecutor(max_workers=workers - 1) if workers > 1 else None
+    # spawn, not fork: a parent that has already run the LMI solver / numba's parallel kernel
+    # holds thread pools that a forked child inherits in a locked state (seen: a deadlock)
+    pool = (ProcessPoolExecutor(max_workers=workers - 1,
+                                mp_context=multiprocessing.get_context("spawn"))
+            if workers > 1 else None)
     try:
         t1 = time.perf_counter()
         lmi_args = [(k, t, a) for (k, t), a in zip(cases, an)]
