@@ -18,7 +18,6 @@ original data (see :mod:`lmi.certificate`).
 from __future__ import annotations
 
 import time
-import warnings
 import types
 from dataclasses import dataclass, field
 from typing import Any, Mapping
@@ -31,6 +30,7 @@ import scipy.linalg
 from . import _scaling
 from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
 from .plant import as_statespace
+from ._solver import solve as _solve
 
 __all__ = ["NormResult", "hinf_norm", "hinf_norm_hamiltonian", "h2_norm", "is_hurwitz",
            "brl_certificate", "h2_certificate"]
@@ -230,19 +230,6 @@ BRL_CONSTRAINTS = (
 )
 
 
-def _solve(prob, solver_options):
-    opts = dict(solver_options or {})
-    solver = opts.pop("solver", cp.CLARABEL)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=solver, **opts)
-        status = prob.status
-    except cp.error.SolverError as err:  # pragma: no cover - depends on solver behaviour
-        status = f"solver_error: {err}"
-    return status, time.perf_counter() - t0, str(solver)
 
 
 def _norm_estimate(A, B, C, D):

@@ -21,14 +21,13 @@ certified (the LMIs are then infeasible; any returned values fail the re-check).
 
 from __future__ import annotations
 
-import time
-import warnings
 
 import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
 from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
+from ._solver import solve as _solve
 
 __all__ = ["lyapunov_stability", "quadratic_stability", "parameter_dependent_stability"]
 
@@ -66,19 +65,6 @@ def _lyap_builder(Aname, Pname):
     return build
 
 
-def _solve(prob, solver_options):
-    opts = dict(solver_options or {})
-    solver = opts.pop("solver", cp.CLARABEL)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=solver, **opts)
-        status = prob.status
-    except cp.error.SolverError as err:
-        status = f"solver_error: {err}"
-    return status, time.perf_counter() - t0, str(solver)
 
 
 def _normalise(A_list):

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 import types
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
@@ -45,6 +44,7 @@ from . import _scaling
 from .certificate import (DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate)
 from .norms import brl_certificate, h2_certificate, h2_norm, hinf_norm_hamiltonian, is_hurwitz
 from .plant import GeneralizedPlant, lft_lower, partition, scale_frequency
+from ._solver import solve as _solve
 
 __all__ = [
     "SynthesisResult",
@@ -347,19 +347,6 @@ def _check_backoff(backoff):
     return float(backoff)
 
 
-def _solve(prob, solver_options):
-    opts = dict(solver_options or {})
-    solver = opts.pop("solver", cp.CLARABEL)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            # cvxpy warns on inaccurate solutions; the status is reported and acted on here
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=solver, **opts)
-        status = prob.status
-    except cp.error.SolverError as err:
-        status = f"solver_error: {err}"
-    return status, time.perf_counter() - t0, str(solver)
 
 
 # --------------------------------------------------------------------------------------
