@@ -92,3 +92,15 @@ def test_lyapunov_exact_similarity_rung_certifies_and_verifies():
     # an unstable loop gets no transform at all
     assert _lyapunov_formulation(pd_controller(900.0, 1e6), (1 / 800, 1 / 200), kap, rate, 1e6,
                                  True, 1e8, opts, common) is None
+
+
+def test_paper_hinf_certified_over_full_tau_range():
+    # the paper's H∞ design at ω0 = 400 over the whole τ_m ∈ [1/800, 1/200] s, κ-rate bounded
+    from dataclasses import replace
+
+    from rtverify.certify import make_controller
+    c = make_controller("hinf", 400.0)
+    r = robust_stability_lmi(c, (1 / 800, 1 / 200), KR, kappa_rate_1_s3=RATE)
+    assert r.certified and r.verify(c)
+    bad = replace(r, P0=r.P0 - 2.0 * r.min_margin * np.eye(r.P0.shape[0]) - np.eye(r.P0.shape[0]))
+    assert not bad.verify(c)
