@@ -308,21 +308,16 @@ def _recheck(verts, A1s, Aks, P0, P1, P2, rate, eps):
     return ok, worst
 
 
-def _solve_sdp(verts, A1s, Aks, rate, eps, p_bound, with_P1, with_P2, opts):
-    """The SDP (feasibility with P ⪯ p_bound I, then minimum trace) and the float re-check.
+def _vertex_lmis(verts, P0, P1, P2, A1s, Aks, rate, eps, p_bound):
+    """The LMIs of the parameter-dependent Lyapunov function P(θ, κ) = P0 + θP1 + κP2.
 
-    Returns (status, worst slack, solver status, P0, P1, P2).
+    At every vertex (θ, κ, A): P ⪰ I and AᵀP + PA ± κ̇_max P2 ⪯ −ε I; multiconvexity
+    A1ᵀP1 + P1A1 ⪰ 0, AκᵀP2 + P2Aκ ⪰ 0. Returns (constraints, the bounds P ⪯ p_bound I at
+    the vertices, the sum of the vertex traces).
     """
-    import warnings
-
     import cvxpy as cp
 
-    n = A1s.shape[0]
-    Z = np.zeros((n, n))
-    I = np.eye(n)
-    P0 = cp.Variable((n, n), symmetric=True)
-    P1 = cp.Variable((n, n), symmetric=True) if with_P1 else None
-    P2 = cp.Variable((n, n), symmetric=True) if with_P2 else None
+    I = np.eye(P0.shape[0])
 
     def Pat(th, kap):
         return P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
@@ -339,6 +334,25 @@ def _solve_sdp(verts, A1s, Aks, rate, eps, p_bound, with_P1, with_P2, opts):
             cons.append(0.5 * (Q + Q.T) >> 0)
     bound = [Pat(th, kap) << p_bound * I for th, kap, _ in verts]
     trace = sum(cp.trace(Pat(th, kap)) for th, kap, _ in verts)
+    return cons, bound, trace
+
+
+def _solve_sdp(verts, A1s, Aks, rate, eps, p_bound, with_P1, with_P2, opts):
+    """The SDP (feasibility with P ⪯ p_bound I, then minimum trace) and the float re-check.
+
+    Returns (status, worst slack, solver status, P0, P1, P2).
+    """
+    import warnings
+
+    import cvxpy as cp
+
+    n = A1s.shape[0]
+    Z = np.zeros((n, n))
+    P0 = cp.Variable((n, n), symmetric=True)
+    P1 = cp.Variable((n, n), symmetric=True) if with_P1 else None
+    P2 = cp.Variable((n, n), symmetric=True) if with_P2 else None
+
+    cons, bound, trace = _vertex_lmis(verts, P0, P1, P2, A1s, Aks, rate, eps, p_bound)
     best = ("solver_failed", -math.inf, "not run", None, None, None)
     rank = {"certified": 3, "not_certified": 2, "infeasible": 1, "solver_failed": 0}
     for prob in (cp.Problem(cp.Minimize(0), cons + bound), cp.Problem(cp.Minimize(trace), cons)):
@@ -368,7 +382,6 @@ def _solve_sdp(verts, A1s, Aks, rate, eps, p_bound, with_P1, with_P2, opts):
 def _lyapunov_formulation(controller, tau_interval, kappa_interval, kappa_rate, Ke,
                           parameter_dependent, p_bound, opts, common):
     """Second rung of the ladder: exact-similarity Lyapunov coordinates, adaptive ε."""
-    from dataclasses import replace
     (t_lo, t_hi), (k0, k1) = tau_interval, kappa_interval
     try:
         lt = _lyapunov_transform(controller, tau_interval, kappa_interval, Ke)
@@ -444,26 +457,9 @@ def robust_stability_lmi(controller: ForceController, tau_interval_s: tuple[floa
     P0 = cp.Variable((n, n), symmetric=True)
     P1 = cp.Variable((n, n), symmetric=True) if parameter_dependent and t_lo < t_hi else None
     P2 = cp.Variable((n, n), symmetric=True) if kappa_rate_1_s3 is not None and k0 < k1 else None
-    I = np.eye(n)
-    cons = []
-    for th, kap, A in verts:
-        P = P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
-        cons.append(P >> I)
-        for r in ((-rate, rate) if P2 is not None else (0.0,)):
-            L = A.T @ P + P @ A + (r * P2 if P2 is not None else 0)
-            cons.append(0.5 * (L + L.T) << -eps * I)
-    for Pk, Ak in ((P1, A1s), (P2, Aks)):
-        if Pk is not None:
-            Q = Ak.T @ Pk + Pk @ Ak
-            cons.append(0.5 * (Q + Q.T) >> 0)
     # two formulations: feasibility with a bound on P (a well-centred interior point), then
     # minimum trace (bounded without the extra constraint); the first certified one is kept
-    bound = []
-    for th, kap, _ in verts:
-        P = P0 + (th * P1 if P1 is not None else 0) + (kap * P2 if P2 is not None else 0)
-        bound.append(P << p_bound * I)
-    trace = sum(cp.trace(P0 + (th * P1 if P1 is not None else 0)
-                         + (kap * P2 if P2 is not None else 0)) for th, kap, _ in verts)
+    cons, bound, trace = _vertex_lmis(verts, P0, P1, P2, A1s, Aks, rate, eps, p_bound)
     problems = [cp.Problem(cp.Minimize(0), cons + bound), cp.Problem(cp.Minimize(trace), cons)]
     common = dict(tau_interval_s=(t_lo, t_hi), kappa_interval_1_s2=(k0, k1),
                   kappa_rate_1_s3=kappa_rate_1_s3, parameter_dependent=P1 is not None,
