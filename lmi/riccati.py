@@ -111,7 +111,7 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
         in this problem class one of them is often singular, so its computed eigenvalues
         scatter around zero).
     scale : bool
-        Apply the exact power-of-two scaling of :mod:`lmi.synthesis` (states, signals,
+        Apply the exact power-of-two scaling of the LMI syntheses (states, signals,
         frequency) first; the four conditions are invariant under it.
 
     Returns
@@ -126,7 +126,7 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
         raise ValueError(f"`gamma` must be a positive finite float, got {gamma}")
     blk = partition(P, nmeas, ncon)
     if scale:
-        from .synthesis import _apply_scaling, _choose_scaling
+        from ._synthesis_common import _apply_scaling, _choose_scaling
         blk = _apply_scaling(blk, _choose_scaling(blk, None))
     A, B1, B2, C1, C2, D11, D12, D21, D22 = blk
     nw, nz = B1.shape[1], C1.shape[0]
