@@ -314,9 +314,9 @@ class Certificate:
         Parameters
         ----------
         exact : bool
-            If True, additionally prove ``D F D - margin I > 0`` in exact rational arithmetic
-            (only for LMIs of size up to :data:`EXACT_MAX_SIZE`; larger ones raise
-            ``ValueError``).
+            If True, prove ``D F D - margin I > 0`` in exact rational arithmetic (only for
+            LMIs of size up to :data:`EXACT_MAX_SIZE`; larger ones raise ``ValueError``);
+            the exact result then decides, also where the float64 check failed.
         margin : float, optional
             Margin on ``lambda_min(D F D)``; default: the certificate's ``margin``.
 
@@ -349,11 +349,14 @@ class Certificate:
             mins[name] = lam
             if not lam >= margin:
                 failed.append(name)
-        if exact and not failed:
+        if exact and all(name in exps for name in Ff):
+            # the exact test decides: a float64 failure of a badly conditioned but valid
+            # certificate (e.g. P with condition number 1e13) is overruled by the proof
             big = [n for n, F in Ff.items() if F.shape[0] > EXACT_MAX_SIZE]
             if big:
                 raise ValueError(f"exact verification limited to size {EXACT_MAX_SIZE}; "
                                  f"LMIs {big} are larger")
+            failed = []
             Fe = self.matrices(exact=True)
             m = Fraction(margin)
             for name, F in Fe.items():

@@ -42,9 +42,17 @@ from ._synthesis_common import (CLOSED_LOOP_RTOL, SDP_STRICTNESS, XY_BOUND, Feas
                                 _apply_scaling, _d22_controller, _fold_controller,
                                 _known_filter, _reconstruct, _Scaling, _ss, _unpack_plant,
                                 _unscale_controller)
+from ._balanced import (balanced_change_of_variables, closed_loop_lyapunov,
+                        exact_brl_certificate, refine_gamma)
 from .certificate import DEFAULT_MARGIN, LmiConstraint, make_certificate
 from .norms import brl_certificate, hinf_norm_hamiltonian, is_hurwitz
 from .plant import GeneralizedPlant, lft_lower
+
+_OK = ("optimal", "optimal_inaccurate")
+#: Ways of solving the change-of-variables LMIs (see :func:`hinf_synthesis`).
+RECONSTRUCTIONS = ("auto", "plain", "balanced")
+#: Bound on the normalised elimination variables in the centring problem.
+CENTRE_BOUND = 1e3
 
 __all__ = ["HinfLmiProblem", "EliminationProblem", "HinfWorkspace", "hinf_synthesis",
            "hinf_feasible", "HINF_CONSTRAINTS"]
@@ -297,6 +305,17 @@ class EliminationProblem:
         self.prob = cp.Problem(cp.Minimize(g), self.constraints)
         self.T1 = np.eye(n)
         self.T2 = np.eye(nu)
+        # centring at a fixed γ: the largest common margin t of the three LMIs (normalised
+        # variables), for the balanced change of variables (lmi._balanced)
+        self.gamma_fixed = cp.Parameter(nonneg=True, name="gamma_fixed")
+        self.centre_margin = cp.Variable(name="margin")
+        tm = self.centre_margin
+        self.centre_prob = cp.Problem(cp.Maximize(tm), [
+            0.5 * (L1 + L1.T) << -tm * np.eye(k12 + nw),
+            0.5 * (L2 + L2.T) << -tm * np.eye(k21 + nz),
+            0.5 * (Cp + Cp.T) >> tm * np.eye(n + nu),
+            Rt << CENTRE_BOUND * np.eye(n), St << CENTRE_BOUND * np.eye(nu),
+            tm <= 1, g == self.gamma_fixed])
 
     @staticmethod
     def kernels(blk):
@@ -354,6 +373,29 @@ class EliminationProblem:
             return (V * np.sqrt(lam)[None, :]) @ V.T
 
         return root(self.T1, self.Rt.value), root(self.T2, self.St.value)
+
+    def centre(self, gamma, solver_options=None):
+        """Most interior ``(R, S_uu)`` at fixed ``gamma`` (in the current normalisation).
+
+        Maximises the common margin ``t`` of the three LMIs in the normalised variables,
+        with ``Rt, St ⪯ CENTRE_BOUND·I``.
+
+        Returns
+        -------
+        status : str
+        margin : float or None
+        R, S_uu : numpy.ndarray or None
+            In the coordinates of the data (``R = T1 Rt T1ᵀ``, ``S_uu = T2 St T2ᵀ``).
+        wall_s : float
+        """
+        self.gamma_fixed.value = float(gamma)
+        status, t, _ = _solve(self.centre_prob, solver_options)
+        tm = self.centre_margin.value
+        if status not in _OK or tm is None or self.Rt.value is None or self.St.value is None:
+            return status, None, None, None, t
+        R = self.T1 @ (0.5 * (self.Rt.value + self.Rt.value.T)) @ self.T1.T
+        S = self.T2 @ (0.5 * (self.St.value + self.St.value.T)) @ self.T2.T
+        return status, float(tm), 0.5 * (R + R.T), 0.5 * (S + S.T), t
 
     def minimise(self, solver_options=None):
         """``(status, γ*, wall_s)``; γ* is None unless the solver returned a solution."""
@@ -439,7 +481,6 @@ def _dims(pp: _Prepared):
     return (b.A.shape[0], b.B1.shape[1], b.C1.shape[0], b.C2.shape[0], b.B2.shape[1])
 
 
-_OK = ("optimal", "optimal_inaccurate")
 #: Re-solves of the elimination LMIs in variables normalised by the previous solution.
 ELIMINATION_REFINEMENTS = 2
 
@@ -514,7 +555,8 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
                    solver_options: Mapping | None = None, margin: float = DEFAULT_MARGIN,
                    omega: float | None = None, known_states=None,
                    workspace: HinfWorkspace | None = None, max_backoff_steps: int = 3,
-                   certificate_slack: float = 1e-3) -> SynthesisResult:
+                   certificate_slack: float = 1e-3,
+                   reconstruction: str = "auto") -> SynthesisResult:
     """Output-feedback H∞ synthesis by LMIs, with controller reconstruction and re-checks.
 
     Steps: exact power-of-two scaling (frequency ``s -> s/ω``, control and measurement
@@ -555,10 +597,19 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
         With ``gamma`` given, the LMIs are solved at ``gamma / (1 + certificate_slack)`` and
         the closed loop is certified at ``gamma`` (with ``gamma`` None the slack is half the
         back-off).
+    reconstruction : {"auto", "plain", "balanced"}
+        How the change-of-variables LMIs are solved: ``"plain"`` in the scaled plant's
+        coordinates with ``X, Y ⪯ 10⁶ I`` and ``I - XY`` pushed away from singular;
+        ``"balanced"`` in the balanced coordinates of the centred elimination solution
+        (:mod:`lmi._balanced`; for plants whose modes span many decades, where the plain
+        SDP has no solution within its bounds); ``"auto"`` (default) tries plain, then
+        balanced, at each level.
 
     Returns
     -------
     SynthesisResult
+        ``info["route"]`` says which reconstruction delivered it, ``info["attempts"]`` what
+        was tried before.
     """
     t0 = time.perf_counter()
     gamma = _check_gamma(gamma)
@@ -569,9 +620,15 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
     info = {"scale_omega": pp.sc.omega, "scale_state_log2": pp.sc.e.tolist(),
             "scale_u": pp.sc.su.tolist(), "scale_y": pp.sc.sy.tolist(),
             "known_states": list(pp.known), "prepare_s": time.perf_counter() - t0}
+    if reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"`reconstruction` must be one of {RECONSTRUCTIONS}, "
+                         f"got {reconstruction!r}")
     gamma_opt = None
+    normalisers = None
+    RS = None
     if gamma is None:
-        st1, g1, t1 = _elimination_gamma(pp, ws, solver_options)
+        st1, g1, t1, normalisers = _elimination_gamma(pp, ws, solver_options,
+                                                      return_normalisers=True)
         info.update(stage1_status=st1, stage1_s=t1)
         if g1 is None or st1 not in ("optimal", "optimal_inaccurate"):
             st = "infeasible" if st1 in ("infeasible", "infeasible_inaccurate") else \
@@ -581,52 +638,92 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
                                    message=f"γ minimisation: solver status {st1!r}",
                                    info=types.MappingProxyType(info))
         gamma_opt = g1
-        attempts = [(1 + backoff * 2 ** k) * g1 for k in range(max_backoff_steps + 1)]
+        if reconstruction != "plain":
+            # the elimination γ* can be conservative on badly scaled realisations; minimise
+            # γ once more in balanced coordinates of its (centred) solution
+            g2, rlog, RS = refine_gamma(pp, ws, g1, _scaling.pow2(g1), solver_options,
+                                        normalisers)
+            info.update(gamma_opt_elimination=g1, refine_log=tuple(rlog))
+            gamma_opt = min(g1, g2)
+        attempts = [(1 + backoff * 2 ** k) * gamma_opt for k in range(max_backoff_steps + 1)]
     else:
         attempts = [gamma]
+    routes = {"auto": ("plain", "balanced"), "plain": ("plain",),
+              "balanced": ("balanced",)}[reconstruction]
+    if "balanced" in routes and normalisers is None:
+        st1, g1, t1, normalisers = _elimination_gamma(pp, ws, solver_options,
+                                                      return_normalisers=True)
+        info.update(stage1_status=st1, stage1_s=t1, gamma_opt_elimination=g1)
     res = None
+    tried = []
     for k, gamma_b in enumerate(attempts):
         slack = (0.5 * backoff * 2 ** k) if gamma is None else certificate_slack
-        res = _finish_hinf(ws, pp, gamma_b, gamma_opt, solver_options, margin, dict(info),
-                           t0, slack=slack)
-        if res.status == "certified":
-            break
+        for route in routes:
+            res = _finish_hinf(ws, pp, gamma_b, gamma_opt, solver_options, margin,
+                               dict(info, attempts=tuple(tried)), t0, slack=slack, route=route,
+                               normalisers=normalisers, RS=RS)
+            tried.append({"gamma": gamma_b, "route": route, "status": res.status})
+            if res.status == "certified":
+                return res
     return res
 
 
 def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, info, t0,
-                 slack=1e-3):
-    problem = ws.change_of_variables(_dims(pp))
+                 slack=1e-3, route="plain", normalisers=None, RS=None):
     b = pp.blk_a0
     # uniform output scaling z -> z / cz (exact, cz = 2^k ~ γ) so that the SDP sees γ ~ 1;
     # the controller does not depend on it
     cz = _scaling.pow2(gamma_b)
     bz = b._replace(C1=b.C1 / cz, D11=b.D11 / cz, D12=b.D12 / cz)
-    problem.set_data(bz)
     # design slightly below the level to be certified, so that the certificate has slack
     gamma_d = gamma_b / (1 + slack)
-    status2, t2 = problem.fixed(gamma_d / cz, solver_options)
     info["scale_z"] = cz
-    info.update(stage2_status=status2, stage2_s=t2, gamma_tried=gamma_b, gamma_design=gamma_d)
-    v = problem.values()
+    info.update(route=route, gamma_tried=gamma_b, gamma_design=gamma_d)
+    W_cert = None
+    if route == "plain":
+        problem = ws.change_of_variables(_dims(pp))
+        problem.set_data(bz)
+        status2, t2 = problem.fixed(gamma_d / cz, solver_options)
+        info.update(stage2_status=status2, stage2_s=t2)
+        v = problem.values()
+        b_rec = bz
+    else:
+        gamma_c = gamma_b / (1 + 1.5 * slack)
+        status2, v, b_rec, binfo = balanced_change_of_variables(
+            pp, ws, gamma_c, gamma_d, cz, solver_options, normalisers, RS=RS)
+        info.update(stage2_status=status2, balanced=types.MappingProxyType(
+            {k: val for k, val in binfo.items() if k != "T"}))
+        if v is None:
+            v = {k: None for k in ("X", "Y", "Ah", "Bh", "Ch", "Dh")}
+            b_rec = bz
+        else:
+            T = binfo["T"]
+            W_cert = np.linalg.inv(T)
     variables = dict(v, gamma=gamma_d / cz)
     if any(x is None for x in v.values()):
         variables = {k: None for k in variables}
     lmi_cert = make_certificate(
-        kind="hinf_synthesis", solver_status=status2, solver="CLARABEL", data=_cert_data(bz),
+        kind="hinf_synthesis", solver_status=status2, solver="CLARABEL", data=_cert_data(b_rec),
         variables=variables, constraints=HINF_CONSTRAINTS,
         value=gamma_d / cz if variables["X"] is not None else None, margin=margin,
         info={"scaling": dict(info)},
         message=f"H∞ synthesis LMIs at γ = {gamma_d:.9g} (scaled, augmented plant, "
-                f"z scaled by 1/{cz:g})")
+                f"z scaled by 1/{cz:g}"
+                + (", balanced coordinates)" if route != "plain" else ")"))
     if variables["X"] is None:
         info["wall_s"] = time.perf_counter() - t0
         return SynthesisResult(controller=None, gamma_lmi=gamma_b, gamma_opt=gamma_opt,
-                               status=lmi_cert.status, lmi_certificate=lmi_cert, message=lmi_cert.message,
-                               info=types.MappingProxyType(info))
-    (Ak, Bk, Ck, Dk), M, N, cond_xy = _reconstruct(b, v)
+                               status=lmi_cert.status, lmi_certificate=lmi_cert,
+                               message=lmi_cert.message, info=types.MappingProxyType(info))
+    (Ak, Bk, Ck, Dk), M, N, cond_xy = _reconstruct(b_rec, v)
     Ak, Bk, Ck, Dk = _d22_controller(Ak, Bk, Ck, Dk, pp.D22_a)
-    Ab, Bb, Cb, Db = _balance_controller(Ak, Bk, Ck, Dk)
+    if W_cert is not None:
+        # keep the reconstruction's controller coordinates, in which the LMIs' closed-loop
+        # Lyapunov matrix is known
+        Ab, Bb, Cb, Db = Ak, Bk, Ck, Dk
+        P_lmi = (gamma_d / cz) * cz * cz * closed_loop_lyapunov(v, M, N)
+    else:
+        Ab, Bb, Cb, Db = _balance_controller(Ak, Bk, Ck, Dk)
     # certificate on the scaled, augmented closed loop (exactly equivalent to the original
     # one: power-of-two scalings, plus the known-state filter whose error dynamics AF do not
     # reach z from w and are certified stable separately)
@@ -637,6 +734,13 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
         CLa = lft_lower(Pa, control.ss(Ab, Bb, Cb, Db), b.C2.shape[0], b.B2.shape[1])
         if is_hurwitz(CLa.A):
             cl_cert = brl_certificate(CLa, gamma_b, margin=margin)
+            if not cl_cert.certified and W_cert is not None:
+                # ill-conditioned closed-loop P: take it in the balanced plant coordinates
+                # (from the synthesis LMIs, else from the Riccati equation there) and prove
+                # it exactly on these data
+                c2 = exact_brl_certificate(CLa, gamma_b, _lyapunov_coordinates(
+                    scipy.linalg.block_diag(W_cert, np.eye(Ab.shape[0])), P_lmi))
+                cl_cert = c2 if c2.certified else cl_cert
     except (np.linalg.LinAlgError, ValueError):
         cl_cert = None
     if pp.filt is not None and pp.filt.AF.size:
@@ -683,6 +787,14 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
                            cond_XY=cond_xy, cond_M=float(np.linalg.cond(M)),
                            cond_N=float(np.linalg.cond(N)), message=msg,
                            info=types.MappingProxyType(info))
+
+
+def _lyapunov_coordinates(W_bal, P_bal):
+    """``W = Lᵀ W_bal`` with ``P_bal = L Lᵀ``: coordinates in which the LMIs' closed-loop
+    Lyapunov matrix is the identity (eigenvalues floored at 1e-14 of the largest)."""
+    lam, V = np.linalg.eigh(0.5 * (P_bal + P_bal.T))
+    lam = np.maximum(lam, 1e-14 * max(float(lam[-1]), 1e-300))
+    return (V * np.sqrt(lam)[None, :]).T @ W_bal
 
 
 def hinf_feasible(P, nmeas: int | None = None, ncon: int | None = None,
