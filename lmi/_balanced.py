@@ -141,7 +141,7 @@ def _cov_normalised(bt, sig, gamma, solver_options, minimise=False):
 
 
 def balanced_change_of_variables(pp, ws, gamma_c, gamma_d, cz, solver_options, normalisers,
-                                 RS=None):
+                                 RS=None, gamma_low=None):
     """Controller variables of the change-of-variables LMIs in balanced coordinates.
 
     Parameters
@@ -162,6 +162,8 @@ def balanced_change_of_variables(pp, ws, gamma_c, gamma_d, cz, solver_options, n
     RS : tuple, optional
         ``(R, S)`` to balance instead of the centred elimination solution (from
         :func:`refine_gamma`); the elimination centring is the fallback.
+    gamma_low : float, optional
+        A second, lower centring level (just above γ*), tried last.
 
     Returns
     -------
@@ -184,42 +186,48 @@ def balanced_change_of_variables(pp, ws, gamma_c, gamma_d, cz, solver_options, n
     info = {"route": "balanced"}
     n = b.A.shape[0]
     Ek = np.eye(n)[:, list(pp.known)]
-    T = None
-    if RS is not None:
-        try:
-            T, sig = _balancing(*RS)
-            beta = None
-            info.update(centre_status="from refine_gamma")
-        except np.linalg.LinAlgError:
-            T = None
-    if T is None:
+
+    def from_elimination(level):
         st, margin, R, S_uu, t1 = None, None, None, None, 0.0
         for Tn in ([normalisers, None] if normalisers is not None else [None]):
             try:
                 prob.set_data(bz, N12, N21, *(Tn if Tn is not None else (None, None)))
             except np.linalg.LinAlgError:
                 continue
-            st, margin, R, S_uu, dt = prob.centre(gamma_c / cz, solver_options)
+            st, margin, R, S_uu, dt = prob.centre(level / cz, solver_options)
             t1 += dt
             if margin is not None and margin > 0:
                 break
-        info.update(centre_status=st, centre_margin=margin, centre_s=t1)
+        info.update(centre_status=st, centre_margin=margin, centre_s=t1, centre_gamma=level)
         if R is None or margin is None or margin <= 0:
-            return f"centring: {st}", None, None, info
+            raise np.linalg.LinAlgError(f"centring: {st}")
+        S, beta = _complete_S(R, S_uu, prob.Eu, Ek)
+        info["beta"] = beta
+        return R, S
+
+    sources = ([("refine_gamma", lambda: RS)] if RS is not None else []) + [
+        ("elimination", lambda: from_elimination(gamma_c))]
+    if gamma_low is not None and gamma_low < gamma_c:
+        # coordinates from a centre closer to γ*: there the change-of-variables SDP is
+        # better conditioned in the direction that becomes singular at the optimum
+        sources.append(("elimination near optimum", lambda: from_elimination(gamma_low)))
+    status = "no balancing"
+    for name, get in sources:
         try:
-            S, beta = _complete_S(R, S_uu, prob.Eu, Ek)
-            T, sig = _balancing(R, S)
+            T, sig = _balancing(*get())
         except np.linalg.LinAlgError as err:
-            return f"balancing: {err}", None, None, info
-    Ti = np.linalg.inv(T)
-    bt = bz._replace(A=Ti @ bz.A @ T, B1=Ti @ bz.B1, B2=Ti @ bz.B2, C1=bz.C1 @ T,
-                     C2=bz.C2 @ T)
-    info.update(beta=beta, sigma=sig.tolist(), cond_T=float(np.linalg.cond(T)), T=T)
-    st2, v, m2, t2 = _cov_normalised(bt, sig, gamma_d / cz, solver_options)
-    info.update(cov_status=st2, cov_margin=m2, cov_s=t2)
-    if v is None or m2 is None or m2 <= 0:
-        return st2 if v is None else f"{st2} with margin {m2}", None, None, info
-    return st2, v, bt, info
+            status = f"balancing ({name}): {err}"
+            continue
+        Ti = np.linalg.inv(T)
+        bt = bz._replace(A=Ti @ bz.A @ T, B1=Ti @ bz.B1, B2=Ti @ bz.B2, C1=bz.C1 @ T,
+                         C2=bz.C2 @ T)
+        st2, v, m2, t2 = _cov_normalised(bt, sig, gamma_d / cz, solver_options)
+        info.update(source=name, sigma=sig.tolist(), cond_T=float(np.linalg.cond(T)), T=T,
+                    cov_status=st2, cov_margin=m2, cov_s=t2)
+        if v is not None and m2 is not None and m2 > 0:
+            return st2, v, bt, info
+        status = st2 if v is None else f"{st2} with margin {m2}"
+    return status, None, None, info
 
 
 def closed_loop_lyapunov(v, M, N):

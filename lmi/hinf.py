@@ -661,7 +661,9 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
         for route in routes:
             res = _finish_hinf(ws, pp, gamma_b, gamma_opt, solver_options, margin,
                                dict(info, attempts=tuple(tried)), t0, slack=slack, route=route,
-                               normalisers=normalisers, RS=RS)
+                               normalisers=normalisers, RS=RS,
+                               gamma_low=(gamma_opt if gamma_opt is not None
+                                          else info.get("gamma_opt_elimination")))
             tried.append({"gamma": gamma_b, "route": route, "status": res.status})
             if res.status == "certified":
                 return res
@@ -669,7 +671,7 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
 
 
 def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, info, t0,
-                 slack=1e-3, route="plain", normalisers=None, RS=None):
+                 slack=1e-3, route="plain", normalisers=None, RS=None, gamma_low=None):
     b = pp.blk_a0
     # uniform output scaling z -> z / cz (exact, cz = 2^k ~ γ) so that the SDP sees γ ~ 1;
     # the controller does not depend on it
@@ -690,7 +692,8 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
     else:
         gamma_c = gamma_b / (1 + 1.5 * slack)
         status2, v, b_rec, binfo = balanced_change_of_variables(
-            pp, ws, gamma_c, gamma_d, cz, solver_options, normalisers, RS=RS)
+            pp, ws, gamma_c, gamma_d, cz, solver_options, normalisers, RS=RS,
+            gamma_low=None if gamma_low is None else gamma_low * (1 + 1e-4))
         info.update(stage2_status=status2, balanced=types.MappingProxyType(
             {k: val for k, val in binfo.items() if k != "T"}))
         if v is None:

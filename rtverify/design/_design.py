@@ -359,17 +359,28 @@ def design_hinf(omega0_rad_s: float, *, m1: int = 2, m3: int = 1, alpha3: float 
     Wd = Ws.with_(rho=rho_d)
     details: dict = {"rho_design": rho_d, "backoff": backoff, "rho_search": rs.__dict__}
     if route == "lmi":
+        from lmi.plant import GeneralizedPlant
         from lmi.synthesis import hinf_synthesis
 
         kw = {"solver_options": solver_options} if solver_options else {}
-        syn = hinf_synthesis(Wd.plant(), 1, 1, gamma=1.0, omega=1.0, **kw)
+        known = tuple(range(2, 2 + W.m1))      # W1's states, driven by e = y (see max_rho)
+
+        def lmi_controller(rho):
+            # certified at γ = 1, designed at 1/(1 + 1e-4): the margin of ρ below the
+            # maximum (backoff) leaves γ*(ρ) only about 0.4·backoff below 1
+            return hinf_synthesis(GeneralizedPlant(Ws.with_(rho=rho).plant(), 1, 1, omega=1.0,
+                                                   known_states=known),
+                                  gamma=1.0, certificate_slack=0.1 * backoff, **kw)
+
+        syn = lmi_controller(rho_d)
         details.update(lmi_status=str(syn.status), lmi_message=syn.message,
-                       lmi_gamma_closed_loop=syn.gamma_closed_loop)
-        if syn.controller is None:
-            raise RuntimeError(f"LMI H-infinity synthesis failed: {syn.status} {syn.message}")
+                       lmi_gamma_closed_loop=syn.gamma_closed_loop,
+                       lmi_route=syn.info.get("route"))
+        if not syn.certified:
+            raise RuntimeError(f"LMI H-infinity synthesis gave no certified controller: "
+                               f"{syn.status} {syn.message}")
         Kfull = control.ss(syn.controller)
-        syn2 = hinf_synthesis(Ws.with_(rho=rs.rho * (1 - 2 * backoff)).plant(), 1, 1, gamma=1.0,
-                              omega=1.0, **kw)
+        syn2 = lmi_controller(rs.rho * (1 - 2 * backoff))
         Kfull2 = control.ss(syn2.controller) if syn2.controller is not None else Kfull
         method = "lmi_hinf_synthesis"
     else:

@@ -8,7 +8,7 @@ import control
 import numpy as np
 import pytest
 
-from rtverify.design import (DEFAULT_DELTA_FACTOR, DEFAULT_EPS_REL, DEFAULT_W2_REL,
+from rtverify.design import (DEFAULT_DELTA_FACTOR, DEFAULT_EPS_REL, DEFAULT_W2_REL, NORM_TOL,
                              MixedSensitivityWeights, alpha3_for, bandwidth, closed_loop_max_real,
                              design_controller, design_h2, design_hinf, hinf_exists, max_rho,
                              pd_bandwidth, pd_closed_loop, remove_pole_factor, scale_controller)
@@ -271,11 +271,43 @@ def test_lmi_rho_matches_riccati(w0):
     assert max_rho(W, route="lmi").rho == pytest.approx(max_rho(W).rho, rel=5e-3)
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeError,
-                   reason="at the design defaults (eps_rel = w2_rel = 1e-4) the LMI bisection "
-                          "agrees with Riccati to 0.03 %, but the change-of-variables synthesis "
-                          "fails in Clarabel, so no certified controller (docs/design.md)")
+@pytest.mark.slow
 @pytest.mark.parametrize("w0", [200.0, 400.0, 800.0])
 def test_lmi_rho_matches_riccati_defaults(w0):
+    # design defaults eps_rel = w2_rel = 1e-4: max_rho(route="lmi") raises unless the LMI
+    # synthesis delivers a certified controller just below the bisection value
     W = MixedSensitivityWeights(w0)
-    assert max_rho(W, route="lmi").rho == pytest.approx(max_rho(W).rho, rel=5e-3)
+    rho_lmi, rho_ric = max_rho(W, route="lmi").rho, max_rho(W).rho
+    assert rho_lmi == pytest.approx(rho_ric, rel=5e-4)
+    assert rho_lmi <= rho_ric * (1 + 1e-6)     # the LMI bisection cannot beat the existence test
+
+
+@pytest.fixture(scope="module")
+def hinf_both_routes():
+    return {w0: (design_hinf(w0, route="lmi"), design_hinf(w0)) for w0 in (200.0, 400.0, 800.0)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("w0", [200.0, 400.0, 800.0])
+def test_hinf_design_lmi_route_matches_riccati_route(hinf_both_routes, w0):
+    lmi_d, ric_d = hinf_both_routes[w0]
+    assert lmi_d.details["lmi_status"] == "certified", lmi_d.details["lmi_message"]
+    assert lmi_d.method.startswith("lmi_hinf_synthesis")
+    assert ric_d.method.startswith("riccati_central")
+    # ρ from the two bisections, closed-loop norms recomputed on the shifted design plant
+    assert lmi_d.rho == pytest.approx(ric_d.rho, rel=5e-4)
+    for d in (lmi_d, ric_d):
+        assert d.verified and d.stable
+        assert d.achieved_norm <= 1.0 + NORM_TOL
+    assert lmi_d.details["lmi_gamma_closed_loop"] <= 1.0
+    # the two controllers are different suboptimal solutions (the LMI one is not the central
+    # controller and keeps full order), but near the optimum both approach the optimal one:
+    # compare K(jω) where both are accurate — around the crossover, not at the slow W1 poles
+    # (ω < 0.01 ω0) or beyond the roll-off poles (> 100 ω0), which the back-off moves
+    mid = np.geomspace(0.1 * w0, 10 * w0, 41)
+    outer = np.concatenate([np.geomspace(0.01 * w0, 0.1 * w0, 11),
+                            np.geomspace(10 * w0, 100 * w0, 11)])
+    for band, tol in ((mid, 3e-3), (outer, 3e-2)):
+        kl, kr = freqresp_siso(lmi_d.controller, band), freqresp_siso(ric_d.controller, band)
+        assert np.max(np.abs(kl / kr - 1)) < tol
+    assert lmi_d.bandwidth_rad_s == pytest.approx(ric_d.bandwidth_rad_s, rel=1e-3)
