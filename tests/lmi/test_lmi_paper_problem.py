@@ -80,3 +80,51 @@ def test_smaller_eps_is_conservative_not_wrong():
     assert g_ric * (1 - 1e-4) <= res.gamma_opt <= g_ric * 1.01
     if res.controller is not None and res.closed_loop_stable:
         assert res.gamma_closed_loop >= g_ric * (1 - 1e-4)
+
+
+# ---------------------------------------------------------------- the design defaults
+_RHO_STAR = {}
+
+
+def _rho_star(eps):
+    if eps not in _RHO_STAR:
+        _RHO_STAR[eps] = _riccati_rho(eps, eps, rtol=1e-7)
+    return _RHO_STAR[eps]
+
+
+@pytest.mark.parametrize("eps", [1e-4, 1e-3])
+@pytest.mark.parametrize("frac", [0.9, 0.99])
+def test_certified_controller_at_small_eps_and_w2(eps, frac):
+    """ε = w2 = 1e-4 (the design defaults) and 1e-3, ρ = 0.9 ρ* and 0.99 ρ*: a certified
+    controller whose closed-loop γ is within 0.1 % of the Riccati optimum."""
+    gp = plant(OMEGA0, frac * _rho_star(eps), eps=eps, w2=eps)
+    g_ric = riccati_optimal_gamma(gp, rtol=1e-8)
+    res = hinf_synthesis(gp, backoff=5e-4)
+    assert res.status == "certified", res.message
+    # independent re-check on the original plant: eigenvalues and the Hamiltonian norm
+    CL = lft_lower(gp.P, res.controller, 1, 1)
+    assert np.max(np.linalg.eigvals(CL.A).real) < 0
+    g_cl = hinf_norm_hamiltonian(CL).value
+    assert g_cl == pytest.approx(res.gamma_closed_loop, rel=1e-6)
+    assert g_ric * (1 - 1e-6) <= g_cl <= g_ric * (1 + 1e-3)     # nothing beats the optimum
+    assert g_cl <= res.gamma_lmi
+    # the certified level: within 0.15 % on this (companion-form W1) realisation; the design
+    # plant of rtverify (cascaded W1 sections) gets within 0.1 % (tests/rtverify/design)
+    assert res.gamma_lmi <= g_ric * (1 + 1.5e-3)
+    # the certificate is a proof in exact arithmetic, and it is not vacuous: the same P
+    # fails below the true norm
+    cert = res.certificate
+    assert cert.verify(exact=True, margin=0.0)
+    assert not cert.replace_variables(t=(0.999 * g_cl) ** 2).verify(exact=True, margin=0.0)
+    assert res.info["filter_certificate"].certified
+
+
+def test_plain_reconstruction_fails_at_the_defaults():
+    """Why the balanced coordinates are needed: the plain change-of-variables SDP (X, Y ⪯ 1e6 I)
+    has no certified controller at the defaults."""
+    gp = plant(OMEGA0, 0.9 * _rho_star(1e-4), eps=1e-4, w2=1e-4)
+    res = hinf_synthesis(gp, backoff=5e-4, reconstruction="plain")
+    assert res.status != "certified"
+    bal = hinf_synthesis(gp, backoff=5e-4, reconstruction="balanced")
+    assert bal.status == "certified", bal.message
+    assert bal.info["route"] == "balanced"

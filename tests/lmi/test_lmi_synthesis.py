@@ -31,8 +31,9 @@ def test_textbook_hinf_matches_riccati_and_slycot():
     res = hinf_synthesis(gp)
     assert res.status == "certified", res.message
     assert res.gamma_opt == pytest.approx(g_ric, rel=5e-3)
-    assert res.gamma_lmi == pytest.approx(1.01 * res.gamma_opt, rel=1e-9) or \
-        res.gamma_lmi > res.gamma_opt
+    # certified at γ* (1 + backoff·2^k), k the number of back-off doublings needed
+    assert any(res.gamma_lmi == pytest.approx((1 + 0.01 * 2**k) * res.gamma_opt, rel=1e-12)
+               for k in range(4))
     _check_controller(res, gp.P)
     assert res.certificate.verify(exact=True)
     assert res.info["filter_certificate"].certified

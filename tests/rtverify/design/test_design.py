@@ -311,3 +311,31 @@ def test_hinf_design_lmi_route_matches_riccati_route(hinf_both_routes, w0):
         kl, kr = freqresp_siso(lmi_d.controller, band), freqresp_siso(ric_d.controller, band)
         assert np.max(np.abs(kl / kr - 1)) < tol
     assert lmi_d.bandwidth_rad_s == pytest.approx(ric_d.bandwidth_rad_s, rel=1e-3)
+
+
+def _riccati_gamma(P, lo=0.5, hi=1.5, rtol=1e-9):
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if hinf_exists(P, 1, 1, mid).feasible else (mid, hi)
+    return hi
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rel", [1e-4, 1e-3])
+@pytest.mark.parametrize("frac", [0.9, 0.99])
+def test_lmi_synthesis_certified_within_0p1_percent_of_riccati(rel, frac):
+    """lmi synthesis on the design plant (eps_rel = w2_rel = rel, ρ = frac·ρ*): certified, with
+    the certified and the recomputed closed-loop γ within 0.1 % of the Riccati optimum."""
+    from lmi.plant import GeneralizedPlant, lft_lower
+    from lmi.norms import hinf_norm_hamiltonian
+    from lmi.synthesis import hinf_synthesis
+
+    W = MixedSensitivityWeights(1.0, eps_rel=rel, w2_rel=rel)
+    P = W.with_(rho=frac * max_rho(W).rho).plant()
+    g_ric = _riccati_gamma(P)
+    res = hinf_synthesis(GeneralizedPlant(P, 1, 1, omega=1.0, known_states=(2, 3)),
+                         backoff=5e-4)
+    assert res.status == "certified", res.message
+    assert res.certificate.verify(exact=True, margin=0.0)
+    g_cl = hinf_norm_hamiltonian(lft_lower(P, res.controller, 1, 1)).value
+    assert g_ric * (1 - 1e-6) <= g_cl <= res.gamma_lmi <= g_ric * (1 + 1e-3)
