@@ -840,4 +840,51 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
             k_best = float(res.x)
     worst = lag_margin(controller, k_best, lag_on_force_compensation=lag_on_force_compensation,
                        certify=certify)
+    if certify and worst.status == "certified" and math.isfinite(worst.tau_max_s) and k1 > k0:
+        worst = _certify_over_interval(controller, worst, (k0, k1), lag_on_force_compensation,
+                                       tm)
     return worst, kap, taus
+
+
+def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
+    """Prove a per-κ certified margin on the whole κ interval (no sampled κ is trusted).
+
+    The frozen loop is Hurwitz for every (τ, κ) ∈ [0, τ_lo] × [κ_a, κ_b] iff the triangle
+    certificate (``_edge.triangle_margin_certificate``: exact, the κ continuum) holds, and
+    it is unstable just above τ_max at κ_worst (exact Routh, per-κ checks). If the float
+    κ search missed a smaller margin, the triangle check fails; the κ grid is then refined
+    (201 points plus a local search) and the check repeated; a margin that still fails is
+    ``not_certified`` — never a certificate of what was only sampled.
+    """
+    from dataclasses import replace
+
+    from rtverify.certify._edge import triangle_margin_certificate
+
+    k0, k1 = kappa_interval
+    for attempt in range(2):
+        tri = triangle_margin_certificate(controller, worst.checks["tau_lo_s"], (k0, k1),
+                                          lag_on_force_compensation=lag)
+        checks = dict(worst.checks, kappa_interval_certified=tri["certified"],
+                      kappa_interval_1_s2=(k0, k1), refinements=attempt)
+        if tri["certified"]:
+            return replace(worst, checks=checks)
+        # refine: the true worst κ lies elsewhere
+        kap = np.linspace(k0, k1, 201)
+        taus = np.array([tm(k) for k in kap])
+        i = int(np.argmin(taus))
+        from scipy.optimize import minimize_scalar
+        lo, hi = kap[max(i - 1, 0)], kap[min(i + 1, kap.size - 1)]
+        k_best = float(kap[i])
+        if hi > lo:
+            r = minimize_scalar(tm, bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-9 * max(1.0, k1)})
+            if r.fun < taus[i]:
+                k_best = float(r.x)
+        new = lag_margin(controller, k_best, lag_on_force_compensation=lag, certify=True)
+        if new.status != "certified" or not new.tau_max_s < worst.tau_max_s:
+            break
+        worst = new
+    return replace(worst, status="not_certified",
+                   checks=dict(checks, reason="the margin at the float-worst configuration "
+                               "does not hold on the whole kappa interval (triangle edge "
+                               "check failed after refinement)"))
