@@ -29,7 +29,8 @@ import scipy.linalg
 from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
 from ._solver import solve as _solve
 
-__all__ = ["lyapunov_stability", "quadratic_stability", "parameter_dependent_stability"]
+__all__ = ["lyapunov_stability", "quadratic_stability", "parameter_dependent_stability",
+           "box_parameter_stability"]
 
 
 
@@ -299,4 +300,172 @@ def parameter_dependent_stability(A0, A1, interval, *, decay_rate: float = 0.0,
                             solver=solver, data=data, variables=var,
                             constraints=_pdl_builders(),
                             value=alpha if var["P0"] is not None else None, margin=margin,
+                            info=info)
+
+
+# --------------------------------------------------------------------- two parameters, one rate
+# A(θ, κ) = A0 + θ A1 + κ A2 on a box, P(θ, κ) = P0 + θ P1 + κ P2, κ possibly time-varying with
+# |κ̇| <= rate (then Ṗ = κ̇ P2), θ constant.  On the unit box (θ̂, κ̂) the Lyapunov expression
+# L = AᵀP + PA ± rate P2 is a polynomial of degree 2 in each variable; its tensor Bernstein
+# coefficients B_ij (i, j = 0, 1, 2) are linear in the P's, and L = Σ b_i(θ̂) b_j(κ̂) B_ij with
+# nonnegative weights, so -B_ij > 0 for all i, j (strict, exactly checkable) proves L < 0 on the
+# whole box.  It is implied by the usual vertex + multiconvexity conditions (Gahinet, Apkarian &
+# Chilali, IEEE TAC 41(3), 1996) and is strictly feasible where they are degenerate: for the
+# rank-one parameter matrices of a lag / configuration parameter, A_iᵀP_i + P_iA_i >= 0 forces a
+# singular matrix and interior-point solvers stall on it.
+
+_M_BERN = ((1, 0, 0), (1, 0.5, 0), (1, 1, 1))   # monomial -> Bernstein, degree 2 on [0, 1]
+
+
+def _box_poly(data, var, xp, sign):
+    """Monomial coefficients a[k][l] (θ̂^k κ̂^l) of L(θ̂, κ̂) = AᵀP + PA + sign·rate·Q2."""
+    A0, A1, A2 = data["A0"], data["A1"], data["A2"]
+    Q0, Q1, Q2 = var["P0"], var["P1"], var["P2"]
+    sym = xp.sym
+    a = [[None] * 3 for _ in range(3)]
+    a[0][0] = sym(A0.T @ Q0) + (sign * data["rate"]) * Q2
+    a[1][0] = sym(A1.T @ Q0) + sym(A0.T @ Q1)
+    a[0][1] = sym(A2.T @ Q0) + sym(A0.T @ Q2)
+    a[2][0] = sym(A1.T @ Q1)
+    a[0][2] = sym(A2.T @ Q2)
+    a[1][1] = sym(A1.T @ Q2) + sym(A2.T @ Q1)
+    return a
+
+
+def _bern_builder(i, j, sign):
+    def build(data, var, xp):
+        a = _box_poly(data, var, xp, sign)
+        n = data["A0"].shape[0]
+        acc = xp.zeros(n, n)
+        for k in range(3):
+            for m in range(3):
+                w = _M_BERN[i][k] * _M_BERN[j][m]
+                if w == 0 or a[k][m] is None:
+                    continue
+                if w == 1:
+                    acc = acc + a[k][m]
+                elif w == 0.5:
+                    acc = acc + a[k][m] / 2
+                else:                     # 0.25
+                    acc = acc + a[k][m] / 4
+        return -acc
+    return build
+
+
+def _pvert_builder(t, k):
+    def build(data, var, xp):
+        P = var["P0"]
+        if t:
+            P = P + var["P1"]
+        if k:
+            P = P + var["P2"]
+        return P
+    return build
+
+
+def _box_builders(with_rate):
+    cons = [LmiConstraint(f"P_{t}{k}", _pvert_builder(t, k), f"P at vertex ({t}, {k}) > 0")
+            for t in (0, 1) for k in (0, 1)]
+    for sign in ((1, -1) if with_rate else (1,)):
+        for i in range(3):
+            for j in range(3):
+                cons.append(LmiConstraint(f"B{i}{j}{'+' if sign > 0 else '-'}",
+                                          _bern_builder(i, j, sign),
+                                          f"-B_{i}{j}(L {'+' if sign > 0 else '-'} rate P2) > 0"))
+    return tuple(cons)
+
+
+def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
+                            kappa_rate: float | None = None, solver_options=None,
+                            margin: float = DEFAULT_MARGIN, p_bound: float = 1e8) -> Certificate:
+    """Robust stability of ``A(θ, κ) = A0 + θ A1 + κ A2`` on a box, κ possibly time-varying.
+
+    Parameters
+    ----------
+    A0, A1, A2 : array_like
+        Square matrices of one size.
+    theta_interval, kappa_interval : (float, float)
+        Finite intervals, lo <= hi.  θ is constant in time (unknown); κ may vary in time.
+    kappa_rate : float or None
+        ``None``: κ constant (frozen; ``P2`` still free).  A number ``r >= 0``: κ(t) any C¹
+        signal in the interval with ``|κ̇| <= r`` (units of κ per unit time of ``A``).
+    solver_options : dict, optional
+        ``{"solver": "SDPA", ...}`` selects cvxpy's SDPA interface (e.g. the GMP build from
+        ``sdpa-multiprecision``, with ``mpfPrecision``); default Clarabel.
+    margin : float
+        Verification margin (see :class:`~lmi.certificate.Certificate`).
+    p_bound : float
+        ``P <= p_bound·I`` at the vertices in the normalised data (keeps the SDP bounded).
+
+    Returns
+    -------
+    Certificate
+        ``kind="box_parameter_stability"``, variables ``P0, P1, P2`` for the *normalised*
+        problem stored in ``data`` (unit box, time scaled by ``info["time_scale"]``).
+        Certified ⇒ for every constant θ in the interval and every admissible κ(t),
+        ``V = xᵀP(θ, κ)x`` decreases strictly: the linear time-varying system is exponentially
+        stable.  The 4 + 9 (or 18) strict LMIs are re-checkable in exact arithmetic.
+    """
+    A0 = _check_square(A0, "A0")
+    A1 = _check_square(A1, "A1")
+    A2 = _check_square(A2, "A2")
+    if not (A0.shape == A1.shape == A2.shape):
+        raise ValueError(f"`A0`, `A1`, `A2` must have one shape, got {A0.shape}, {A1.shape}, "
+                         f"{A2.shape}")
+    ivs = []
+    for name, iv in (("theta_interval", theta_interval), ("kappa_interval", kappa_interval)):
+        try:
+            lo, hi = (float(v) for v in iv)
+        except (TypeError, ValueError):
+            raise TypeError(f"`{name}` must be a pair (lo, hi) of floats") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise ValueError(f"`{name}` must satisfy lo <= hi (finite), got {iv}")
+        ivs.append((lo, hi))
+    (tl, th), (kl, kh) = ivs
+    if kappa_rate is not None and not (np.isfinite(kappa_rate) and kappa_rate >= 0):
+        raise ValueError(f"`kappa_rate` must be None or finite and >= 0, got {kappa_rate}")
+    n = A0.shape[0]
+    verts = [A0 + t * A1 + k * A2 for t in (tl, th) for k in (kl, kh)]
+    # power-of-two time scale from the spectral radius (exact; the 2-norm of these
+    # non-normal loops is orders of magnitude larger and would make the LMIs stiff)
+    rad = max(float(np.max(np.abs(np.linalg.eigvals(V)))) for V in verts)
+    s = 2.0 ** -int(np.round(np.log2(rad))) if rad > 0 else _normalise(verts)
+    hk = kh - kl
+    data = {"A0": (A0 + tl * A1 + kl * A2) * s, "A1": (th - tl) * A1 * s,
+            "A2": hk * A2 * s,
+            "rate": 0.0 if (kappa_rate is None or hk == 0) else float(kappa_rate) * s / hk}
+    with_rate = data["rate"] > 0
+    Q = [cp.Variable((n, n), symmetric=True) for _ in range(3)]
+    var = dict(zip(("P0", "P1", "P2"), Q))
+    cons = []
+    I = np.eye(n)
+
+    class _CvxXp:            # the builders' algebra on cvxpy expressions
+        @staticmethod
+        def sym(M):
+            return M + M.T
+
+        @staticmethod
+        def zeros(m, k):
+            return np.zeros((m, k))
+
+    slack = cp.Variable()
+    for c in _box_builders(with_rate):
+        F = c.builder(data, var, _CvxXp)
+        cons.append(0.5 * (F + F.T) >> slack * I if c.name.startswith("B") else F >> I)
+    cons += [_pvert_builder(t, k)(data, var, None) << p_bound * I for t in (0, 1) for k in (0, 1)]
+    cons.append(slack <= 1)
+    # the largest strictness the bounded P allows: well centred, and > 0 iff certifiable here
+    prob = cp.Problem(cp.Maximize(slack), cons)
+    status, wall, solver = _solve(prob, solver_options)
+    if any(v.value is None for v in Q):
+        vals = {"P0": None, "P1": None, "P2": None}
+    else:
+        vals = {k: 0.5 * (v.value + v.value.T) for k, v in var.items()}
+    info = {"solve_s": wall, "time_scale": s, "theta_interval": (tl, th),
+            "slack": None if slack.value is None else float(slack.value),
+            "kappa_interval": (kl, kh), "kappa_rate": kappa_rate}
+    return make_certificate(kind="box_parameter_stability", solver_status=status, solver=solver,
+                            data=data, variables=vals, constraints=_box_builders(with_rate),
+                            value=0.0 if vals["P0"] is not None else None, margin=margin,
                             info=info)

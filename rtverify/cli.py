@@ -188,11 +188,48 @@ def cmd_design(args) -> int:
     return 0
 
 
-def cmd_certify(args) -> int:
+def cmd_certify_file(args) -> int:
+    """``certify --controller-file``: the decided answer over τ_m × all configurations."""
+    from rtverify.certify import DEFAULT_TAU_RANGE_S, certify_loop, load_controller_file
+
+    if args.controller is not None or args.omega0 is not None:
+        raise UsageError("argument --controller-file: not allowed with --controller/--omega0")
     try:
-        from rtverify.certify import certify_margin
-    except ImportError:
-        raise UsageError("argument command: 'certify' is not yet available") from None
+        K = load_controller_file(args.controller_file)
+    except ValueError as exc:
+        raise UsageError(f"argument --controller-file: {exc}") from None
+    rng = tuple(args.tau_m_range) if args.tau_m_range else DEFAULT_TAU_RANGE_S
+    if rng[0] > rng[1]:
+        raise UsageError(f"argument --tau-m-range: LO must be <= HI, got {rng[0]:g} {rng[1]:g}")
+    res = certify_loop(K, rng)
+    d = res.as_dict()
+    payload = {"status": d["status"], "tau_m_range_s": d["tau_m_range_s"],
+               "tau_max_s": d["tau_max_s"], "tau_max_status": d["tau_max_status"],
+               "routes": d["routes"], "witness": d["witness"], "reason": d["reason"],
+               "kappa_range_1_s2": d["kappa_range_1_s2"],
+               "kappa_rate_1_s3": d["kappa_rate_1_s3"], "order": int(K.order),
+               "wall_s": d["wall_s"]}
+    lines = [f"controller file (order {K.order}) over tau_m in [{rng[0]:.6g}, {rng[1]:.6g}] s "
+             f"and all configurations: {res.status.upper()}",
+             f"  frozen worst-configuration margin tau_max = {res.tau_max_s:.6g} s "
+             f"({res.tau_max_status})"]
+    for name, r in res.routes.items():
+        lines.append(f"  route {name}: {r['status']}")
+    if res.reason:
+        lines.append(f"  reason: {res.reason}")
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_certify(args) -> int:
+    if args.controller_file is not None:
+        return cmd_certify_file(args)
+    if args.controller is None or args.omega0 is None:
+        raise UsageError("argument --controller: --controller and --omega0 are required "
+                         "(or give --controller-file)")
+    if args.tau_m_range is not None:
+        raise UsageError("argument --tau-m-range: only with --controller-file")
+    from rtverify.certify import certify_margin
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
                "delta_rad_s": _json_float(args.delta), "tau_max_s": _json_float(res.tau_max_s),
@@ -285,10 +322,22 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
     d.set_defaults(func=cmd_design)
 
-    c = sub.add_parser("certify", help="certified drive-lag margin tau_max")
-    common(c)
-    c.add_argument("--omega0", required=True, type=_positive("--omega0"))
-    c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    c = sub.add_parser("certify", help="certified drive-lag margin tau_max, or the decided "
+                                       "robust-stability answer for a controller file")
+    c.add_argument("--controller", choices=CONTROLLERS, default=None,
+                   help="force controller kind (with --omega0)")
+    c.add_argument("--controller-file", default=None, metavar="PATH",
+                   help='JSON {"A","B","C","D"} of any SISO force controller (e_F in N -> v, '
+                        "SI units); decides certified / unstable / not_certified over the "
+                        "tau_m range and all configurations")
+    c.add_argument("--tau-m-range", nargs=2, type=_positive("--tau-m-range"), default=None,
+                   metavar=("LO", "HI"), help="drive time-constant range (s), default "
+                                              "1/800 1/200 (with --controller-file)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_argument("--omega0", type=_positive("--omega0"), default=None,
+                   help="design frequency (rad/s), with --controller")
+    c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
+                   help="tame-differentiator pole of the PD (rad/s)")
     c.set_defaults(func=cmd_certify)
 
     lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant")

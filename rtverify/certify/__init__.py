@@ -17,6 +17,13 @@ lag_interval_certificate, interval_certificate_over_kappa, LagIntervalCertificat
 omega0_limit_analytic, omega0_limit_lmi, omega0_limit_floquet, omega0_limit_simulated,
 simulated_instability
     The individual routes to the ω0 limit.
+certify_loop, LoopCertificate
+    The decided answer over tau_m x all configurations: frozen edge theorem (exact) +
+    rate-bounded Lyapunov LMI (lmi.box_parameter_stability, exact re-check).
+frozen_box_certificate, triangle_margin_certificate
+    Exact frozen certificates on the kappa continuum (edge theorem).
+as_force_controller, load_controller_file
+    Bring your own controller (python-control objects, JSON files).
 robust_stability_lmi, LmiStability, lmi_library_crosscheck
     Parameter-dependent Lyapunov certificate over a τ_m interval and all configurations.
 floquet_multipliers, FloquetResult, reference_orbit
@@ -41,6 +48,9 @@ from rtverify.certify._margin import (LagIntervalCertificate, LagMargin, control
                                       pd_lag_margin_closed_form, pd_omega0_limit_closed_form,
                                       routh_unstable_count)
 from rtverify.certify._lmi import LmiStability, lmi_library_crosscheck, robust_stability_lmi
+from rtverify.certify._edge import FrozenBoxCertificate, frozen_box_certificate, triangle_margin_certificate
+from rtverify.certify._decide import DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop
+from rtverify.certify._coerce import as_force_controller, load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
 from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
                                    certify_margin, make_controller, omega0_limit_analytic,
@@ -49,6 +59,9 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD
                                    stability_limit)
 
 __all__ = [
+    "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "frozen_box_certificate",
+    "FrozenBoxCertificate", "triangle_margin_certificate", "as_force_controller",
+    "load_controller_file",
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",

@@ -1,0 +1,217 @@
+"""One decided answer for a force controller over τ_m ∈ [τ_lo, τ_hi] × all configurations.
+
+Routes (each reports its own status; the decision combines them):
+
+``frozen_edge``
+    Exact, frozen configurations: every constant (τ_m, κ') in the box is Hurwitz
+    (``_edge.frozen_box_certificate``, edge theorem + exact resultant/Sturm/Routh), or an
+    exact witness of instability.
+``lmi_rate``
+    Time-varying configuration with the rate bound |κ̇| ≤ r along the trajectory, every
+    constant τ_m: a parameter-dependent Lyapunov function P(θ, κ) (θ = 1/τ_m) from
+    ``lmi.box_parameter_stability`` (tensor-Bernstein conditions, strict), solved by
+    Clarabel and, if that does not certify, by SDPA in multiprecision (GMP) when installed;
+    a certificate counts only after ``Certificate.verify(exact=True)``.
+
+Decision: ``unstable`` if the frozen route has an exact witness; ``certified`` if both the
+frozen route and the rate-bounded Lyapunov route prove stability; otherwise
+``not_certified`` with the measured reason (e.g. frozen-stable on the whole box, the
+Lyapunov LMI's best strictness negative). A solver failure is never the final answer: it
+is reported inside the route, and the decision says what was and was not proved.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from rtverify.certify._edge import frozen_box_certificate
+from rtverify.certify._linear import kappa_range, kappa_rate_bound
+from rtverify.certify._lmi import _transformed
+from rtverify.certify._margin import margin_over_kappa
+from rtverify.closedloop import ForceController
+
+__all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S"]
+
+DEFAULT_TAU_RANGE_S = (1.0 / 800.0, 1.0 / 200.0)
+_SDPA_OPTIONS = {"solver": "SDPA", "mpfPrecision": 256, "lambdaStar": 1e10, "print": "no"}
+
+
+@dataclass(frozen=True)
+class LoopCertificate:
+    """Decided robust-stability answer for one controller.
+
+    Attributes
+    ----------
+    status : str
+        ``certified`` | ``unstable`` | ``not_certified``.
+    tau_m_range_s : (float, float)
+    kappa_range_1_s2 : (float, float)
+    kappa_rate_1_s3 : float
+    tau_max_s : float
+        Frozen worst-configuration lag margin (s); ``nan`` if unstable at τ → 0.
+    tau_max_status : str
+        Status of that margin (``certified`` = proved on the κ continuum).
+    routes : dict
+        Per route: ``status`` and details.
+    witness : dict or None
+        For ``unstable``: ``tau_m_s``, ``kappa_1_s2``, ``rhp_roots`` (exact Routh count).
+    reason : str
+    wall_s : float
+    """
+
+    status: str
+    tau_m_range_s: tuple
+    kappa_range_1_s2: tuple
+    kappa_rate_1_s3: float
+    tau_max_s: float
+    tau_max_status: str
+    routes: dict = field(default_factory=dict)
+    witness: dict | None = None
+    reason: str = ""
+    wall_s: float = 0.0
+
+    @property
+    def certified(self) -> bool:
+        """True when stability over the whole set is proved."""
+        return self.status == "certified"
+
+    def as_dict(self) -> dict:
+        """JSON-ready dictionary (floats in SI units, non-finite as None)."""
+        def clean(v):
+            if isinstance(v, float) and not math.isfinite(v):
+                return None
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, (list, tuple)):
+                return [clean(x) for x in v]
+            if isinstance(v, (np.floating, np.integer)):
+                return clean(v.item())
+            return v
+        return clean({"status": self.status, "tau_m_range_s": list(self.tau_m_range_s),
+                      "kappa_range_1_s2": list(self.kappa_range_1_s2),
+                      "kappa_rate_1_s3": self.kappa_rate_1_s3, "tau_max_s": self.tau_max_s,
+                      "tau_max_status": self.tau_max_status, "routes": self.routes,
+                      "witness": self.witness, "reason": self.reason, "wall_s": self.wall_s})
+
+
+def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
+    """A00, A1, A2 (A = A00 + θ A1 + κ A2) in the static-response-removed, balanced coordinates."""
+    k0, k1 = kappa_interval
+    A0a, A1, A0b = _transformed(controller, k0, k1, Ke)
+    A2 = (A0b - A0a) / (k1 - k0) if k1 > k0 else np.zeros_like(A1)
+    A00 = A0a - k0 * A2
+    mid = A00 + theta_mid * A1 + 0.5 * (k0 + k1) * A2
+    _, (d, _) = sla.matrix_balance(mid, permute=False, separate=True)
+    D, Di = np.diag(d), np.diag(1.0 / d)          # powers of two: exact
+    return Di @ A00 @ D, Di @ A1 @ D, Di @ A2 @ D
+
+
+def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
+    from lmi import box_parameter_stability
+
+    th = (1.0 / tau_range[1], 1.0 / tau_range[0])
+    t0 = time.perf_counter()
+    A00, A1, A2 = _lyapunov_data(controller, kappa_interval, 0.5 * (th[0] + th[1]), Ke)
+    attempts = []
+    solvers = [("clarabel", None)]
+    if use_sdpa:
+        try:
+            import sdpap  # noqa: F401 - availability probe for the GMP backend
+            solvers.append(("sdpa_gmp", dict(_SDPA_OPTIONS)))
+        except ImportError:
+            attempts.append({"solver": "sdpa_gmp", "status": "unavailable"})
+    for name, opts in solvers:
+        cert = box_parameter_stability(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
+                                       solver_options=opts)
+        exact = None
+        if cert.status == "certified":
+            exact = bool(cert.verify(exact=True))
+        attempts.append({"solver": name, "status": cert.status,
+                         "solver_status": str(cert.solver_status),
+                         "slack": cert.info.get("slack"), "exact_verified": exact})
+        if cert.status == "certified" and exact:
+            return {"status": "certified", "solver": name, "attempts": attempts,
+                    "proves": "time-varying kappa with |dkappa/dt| <= rate, every constant "
+                              "tau_m in the range (parameter-dependent Lyapunov function, "
+                              "exact re-check of the stored matrices)",
+                    "wall_s": time.perf_counter() - t0}
+    slacks = [a["slack"] for a in attempts if a.get("slack") is not None]
+    return {"status": "not_certified", "attempts": attempts,
+            "best_slack": max(slacks) if slacks else None,
+            "wall_s": time.perf_counter() - t0}
+
+
+def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RANGE_S, *,
+                 kappa_interval_1_s2: tuple[float, float] | None = None,
+                 kappa_rate_1_s3: float | None = None, stiffness_N_per_m: float = 1.0e6,
+                 use_sdpa: bool = True) -> LoopCertificate:
+    """Decide robust stability of a force controller's loop over τ_m and all configurations.
+
+    Parameters
+    ----------
+    controller : ForceController or python-control LTI object
+        SISO force controller, e_F (N) → v.
+    tau_m_range_s : (float, float)
+        [τ_lo, τ_hi] (s), 0 < τ_lo ≤ τ_hi; default [1/800, 1/200].
+    kappa_interval_1_s2 : (float, float), optional
+        κ' = K_e/m_n range (1/s²); default: the whole range along the task circle.
+    kappa_rate_1_s3 : float, optional
+        Bound on |κ̇| (1/s³); default: the task's own (``kappa_rate_bound``).
+    stiffness_N_per_m : float
+        K_e (N/m).
+    use_sdpa : bool
+        Try SDPA-GMP (``sdpa-multiprecision``) when Clarabel does not certify.
+
+    Returns
+    -------
+    LoopCertificate
+    """
+    t0 = time.perf_counter()
+    if not isinstance(controller, ForceController):
+        from rtverify.certify._coerce import as_force_controller
+        controller = as_force_controller(controller)
+    try:
+        lo, hi = (float(x) for x in tau_m_range_s)
+    except (TypeError, ValueError):
+        raise TypeError("`tau_m_range_s` must be a pair (lo, hi) of floats (s)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"`tau_m_range_s` must satisfy 0 < lo <= hi < inf (s), got "
+                         f"{tau_m_range_s!r}")
+    kap = tuple(kappa_range()) if kappa_interval_1_s2 is None else \
+        tuple(float(x) for x in kappa_interval_1_s2)
+    rate = kappa_rate_bound() if kappa_rate_1_s3 is None else float(kappa_rate_1_s3)
+    if not (math.isfinite(rate) and rate >= 0):
+        raise ValueError(f"`kappa_rate_1_s3` must be finite and >= 0 (1/s^3), got {rate!r}")
+    frozen = frozen_box_certificate(controller, (lo, hi), kap)
+    routes = {"frozen_edge": {"status": frozen.status, "reason": frozen.reason,
+                              "proves": "every frozen (tau_m, kappa) in the box (exact)",
+                              "wall_s": frozen.wall_s}}
+    worst, _, _ = margin_over_kappa(controller, kap, certify=True)
+    tau_max = worst.tau_max_s if worst.status != "unstable_nominal" else math.nan
+    common = dict(tau_m_range_s=(lo, hi), kappa_range_1_s2=kap, kappa_rate_1_s3=rate,
+                  tau_max_s=float(tau_max), tau_max_status=worst.status)
+    if frozen.status == "unstable":
+        return LoopCertificate("unstable", routes=routes, witness=frozen.witness,
+                               reason=frozen.reason, wall_s=time.perf_counter() - t0, **common)
+    lmi_r = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa)
+    routes["lmi_rate"] = lmi_r
+    if frozen.certified and lmi_r["status"] == "certified":
+        return LoopCertificate("certified", routes=routes, wall_s=time.perf_counter() - t0,
+                               **common)
+    if frozen.certified:
+        bs = lmi_r.get("best_slack")
+        reason = ("frozen-stable on the whole (tau_m, kappa) box (exact edge theorem); the "
+                  "rate-bounded Lyapunov LMI is not feasible in the affine P(theta, kappa) "
+                  "family" + (f" (best normalised strictness {bs:.3g} < 0)" if bs is not None
+                              and bs < 0 else " (solvers: " + ", ".join(
+                                  f"{a['solver']}={a['status']}" for a in lmi_r["attempts"])
+                              + ")"))
+    else:
+        reason = "frozen route undecided: " + frozen.reason
+    return LoopCertificate("not_certified", routes=routes, reason=reason,
+                           wall_s=time.perf_counter() - t0, **common)

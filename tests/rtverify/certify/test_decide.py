@@ -1,0 +1,88 @@
+"""certify_loop: a decided answer (certified / unstable / not_certified) with routes."""
+
+import json
+import subprocess
+import sys
+
+import control as ct
+import numpy as np
+import pytest
+
+from rtverify.certify import certify_loop, make_controller, pd_lag_margin_closed_form, kappa_range
+
+K0, K1 = kappa_range()
+
+
+def test_pd_inside_the_limit_is_certified_by_both_routes():
+    c = certify_loop(make_controller("pd", 400.0))
+    assert c.status == "certified"
+    assert c.routes["frozen_edge"]["status"] == "certified"
+    assert c.routes["lmi_rate"]["status"] == "certified"
+    # the frozen worst margin is the PD closed form at the heaviest configuration
+    tm = min(pd_lag_margin_closed_form(400.0, 4e5, k)[0] for k in np.linspace(K0, K1, 201))
+    assert c.tau_max_s == pytest.approx(tm, rel=1e-6)
+
+
+def test_pd_beyond_the_limit_is_unstable_with_an_exact_witness():
+    c = certify_loop(make_controller("pd", 500.0, 1e6))
+    assert c.status == "unstable"
+    w = c.witness
+    assert w["rhp_roots"] > 0
+    assert w["tau_m_s"] > pd_lag_margin_closed_form(500.0, 1e6, w["kappa_1_s2"])[0]
+
+
+def test_python_control_objects_are_accepted():
+    tf = ct.tf([2 * 400.0, 400.0**2], [1]) * ct.tf([4e5], [1, 4e5])
+    a = certify_loop(tf)
+    b = certify_loop(ct.ss(tf))
+    assert a.status == b.status == "certified"
+    with pytest.raises(ValueError, match="SISO"):
+        certify_loop(ct.ss(np.eye(2) * -1, np.eye(2), np.eye(2), np.zeros((2, 2))))
+    with pytest.raises(ValueError, match="proper"):
+        certify_loop(ct.tf([1, 0, 0], [1, 1]))
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "rtverify.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def _write(tmp_path, obj, name="k.json"):
+    p = tmp_path / name
+    p.write_text(obj if isinstance(obj, str) else json.dumps(obj))
+    return str(p)
+
+
+def test_cli_controller_file_good(tmp_path):
+    K = make_controller("pd", 400.0)
+    f = _write(tmp_path, {"A": K.A.tolist(), "B": K.B.tolist(), "C": K.C.tolist(), "D": K.D})
+    r = _run("certify", "--controller-file", f, "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["status"] == "certified"
+    assert out["tau_m_range_s"] == pytest.approx([1 / 800, 1 / 200])
+    assert out["witness"] is None and "frozen_edge" in out["routes"] and out["wall_s"] > 0
+    r = _run("certify", "--controller-file", f, "--tau-m-range", "0.001", "0.009", "--json")
+    assert json.loads(r.stdout)["status"] == "unstable"
+    assert json.loads(r.stdout)["witness"]["tau_m_s"] > 0.0066
+
+
+@pytest.mark.parametrize("content, word", [
+    ('{"A": [[1]], "B": [1]}', "lacks key"),
+    ("not json", "not valid JSON"),
+    ('{"A": [[1, 2]], "B": [1], "C": [1], "D": 0}', "square"),
+    ('{"A": [[-1]], "B": [1, 2], "C": [1], "D": 0}', "B"),
+    ('{"A": [[-1]], "B": [1], "C": [1], "D": NaN}', "finite"),
+    ('{"A": [[-1]], "B": [[1, 1]], "C": [1], "D": 0}', "SISO"),
+    ("[1, 2]", "JSON object"),
+])
+def test_cli_controller_file_bad(tmp_path, content, word):
+    f = _write(tmp_path, content)
+    r = _run("certify", "--controller-file", f)
+    assert r.returncode == 2
+    assert word in r.stderr and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+def test_cli_controller_file_missing(tmp_path):
+    r = _run("certify", "--controller-file", str(tmp_path / "nope.json"))
+    assert r.returncode == 2 and "cannot read" in r.stderr
