@@ -116,21 +116,8 @@ def cmd_simulate(args) -> int:
     wall0 = time.perf_counter()
     res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
     row = res.row(0)
-    # The documented instability criterion (rtverify.certify.simulated_instability): diverged,
-    # contact lost (a bounded limit cycle bouncing on the disk is not a stabilised loop), or a
-    # growing deviation from the 1-periodic steady state over the last second.
-    growing = False
-    if res.trajectories is not None and row["stable"]:
-        from rtverify.certify import simulated_instability
-        growing = bool(simulated_instability(res)[0]) and not row["contact_lost"]
-    if not row["stable"]:
-        status = "diverged"
-    elif row["contact_lost"]:
-        status = "contact_lost"
-    elif growing:
-        status = "growing"
-    else:
-        status = "stable"
+    # the one instability rule: SimulationResult.classify (diverged, contact lost, growing)
+    status = row["status"]
     stable = status == "stable"
     metrics = ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_position_m",
                "max_force_N")

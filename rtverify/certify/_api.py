@@ -355,40 +355,22 @@ def omega0_limit_floquet(kind: str, tau_m_s: float, delta_rad_s: float | None = 
 
 
 def simulated_instability(result, *, floor_N: float = 1e-3, growth: float = 1.0) -> np.ndarray:
-    """Instability verdict per scenario of a ``simulate`` batch with recorded errors.
+    """Instability verdict per scenario of a ``simulate`` batch: status not ``stable``.
 
-    A run is unstable if it diverged (non-finite state or error beyond the thresholds of
-    ``SimulationOptions``), if contact was lost, or if the deviation from periodicity grows:
-    with D(t) = |e_F(t) − e_F(t − 1 s)| over the last second (the steady state is 1-periodic),
-    max D over the second half of that second exceeds ``growth`` × max D over its first half
-    and ``floor_N``. A stable loop's D decays with its slowest transient; a growing
-    oscillation makes it grow.
+    The rule itself is ``SimulationResult.classify`` (diverged, contact lost, or a
+    deviation from the periodic steady state that grows); this is its boolean view.
 
     Parameters
     ----------
     result : SimulationResult
-        From ``simulate`` with ``record_stride`` set and t_end ≥ 2 s.
+    floor_N, growth : float
+        Passed to ``SimulationResult.classify``.
 
     Returns
     -------
     ndarray of bool
     """
-    tr = result.trajectories
-    if tr is None:
-        raise ValueError("`result` must carry recorded trajectories (set `record_stride`)")
-    t = tr["t_s"]
-    e = tr["e_force_N"]
-    t_end = t[-1]
-    i1 = np.searchsorted(t, t_end - 1.0 - 1e-9)
-    lag = np.searchsorted(t, t[i1] + 1.0 - 1e-9) - i1
-    idx = np.arange(i1, t.size)
-    idx = idx[idx - lag >= 0]
-    D = np.abs(e[idx] - e[idx - lag])
-    half = idx.size // 2
-    d1 = np.nanmax(D[:half], axis=0)
-    d2 = np.nanmax(D[half:], axis=0)
-    grow = (d2 > growth * d1) & (d2 > floor_N)
-    return (~result.stable) | result.contact_lost | grow | ~np.isfinite(d2)
+    return result.classify(floor_N=floor_N, growth=growth) != "stable"
 
 
 def omega0_limit_simulated(cases, *, params: StudyParams | None = None, n_grid: int = 12,

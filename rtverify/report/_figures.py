@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from rtverify.model import StudyParams  # noqa: E402
+from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES  # noqa: E402
 
 __all__ = ["save_figure", "style_for", "figure_controller_magnitudes",
            "figure_position_error_circle", "figure_force_error_circle",
@@ -224,13 +225,13 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
         Draw a vertical line here (e.g. the paper's ω0 = 800 rad/s).
     """
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
-    d = df[df["status"].isin(["stable", "unstable"])]
+    d = df[df["status"].isin([s.value for s in SIMULATION_STATUSES])]
     unstable_x = []
     lost_drawn = False
     for label, g in d.groupby("label", sort=False):
         g = g.sort_values(x)
         st = style_for(g["controller"].iloc[0], label)
-        ok = g["status"] == "stable"
+        ok = g["status"].isin([s.value for s in BOUNDED_STATUSES])
         ax.plot(g[x][ok], g[y][ok] * y_scale, label=label, color=st["color"],
                 marker=st["marker"], linestyle=st["linestyle"], markersize=4,
                 markerfacecolor=st["markerfacecolor"])
@@ -276,7 +277,7 @@ def figure_stability_boundary(map_df: pd.DataFrame, certified: pd.DataFrame | No
         ``label``, ``controller``, ``omega0_rad_s``, ``tau_max_s`` (certified margin; the
         loop is stable for τ_m < τ_max). Omitted when the certify module is unavailable.
     """
-    d = map_df[map_df["status"].isin(["stable", "unstable"])]
+    d = map_df[map_df["status"].isin([s.value for s in SIMULATION_STATUSES])]
     labels = list(dict.fromkeys(d["label"]))
     n = max(1, len(labels))
     fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8), sharey=True, squeeze=False)
@@ -284,7 +285,7 @@ def figure_stability_boundary(map_df: pd.DataFrame, certified: pd.DataFrame | No
         g = d[d["label"] == label]
         kind = g["controller"].iloc[0]
         st = style_for(kind, label)
-        ok = g["status"] == "stable"
+        ok = g["status"].isin([s.value for s in BOUNDED_STATUSES])
         lost = ok & g["contact_lost"].astype(bool) if "contact_lost" in g else ok & False
         keep = ok & ~lost
         ax.scatter(g["omega0_rad_s"][keep], g["tau_m_s"][keep] * 1e3, s=14, marker="o",

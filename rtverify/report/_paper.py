@@ -17,6 +17,7 @@ from rtverify.report._figures import (figure_controller_magnitudes, figure_force
                                       figure_force_error_time, figure_position_error_circle,
                                       figure_rms_against, figure_stability_boundary, save_figure)
 from rtverify.report._latex import Column, latex_escape, latex_table
+from rtverify.status import BOUNDED_STATUSES
 from rtverify.study._cache import atomic_write_text
 
 __all__ = ["design_summary", "make_fig05", "make_fig06_07_08", "make_fig09_10", "make_fig11_12",
@@ -163,7 +164,7 @@ def _wide(d: pd.DataFrame, index: str, variants: list, labels: dict) -> pd.DataF
     for v in variants:
         g = d[d["variant"] == v].set_index(index)
         for m in ("rms_position_m", "rms_force_N"):
-            s = g[m].where(g["status"] == "stable")
+            s = g[m].where(g["status"].isin([s.value for s in BOUNDED_STATUSES]))
             out[f"{v}:{m}"] = s.reindex(out.index)
             out[f"{v}:status"] = g["status"].reindex(out.index)
     out.index.name = index
@@ -236,7 +237,7 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
             g = g.sort_values("omega0_rad_s")
             at = g[g["exact"].astype(bool) & np.isclose(g["omega0_rad_s"], 400.0)]
             gv = sm[sm["variant"] == v].sort_values("omega0_rad_s")
-            bounded = (gv["status"] == "stable").to_numpy()
+            bounded = gv["status"].isin([s.value for s in BOUNDED_STATUSES]).to_numpy()
             works = bounded & ~gv["contact_lost"].astype(bool).to_numpy()
             w_b, w_un = _contiguous(gv["omega0_rad_s"].to_numpy(float), bounded)
             w_c, _ = _contiguous(gv["omega0_rad_s"].to_numpy(float), works)

@@ -15,6 +15,7 @@ from rtverify.closedloop._kernel import pack_params
 from rtverify.model import StudyParams, inverse_kinematics
 from rtverify.simulate._integrator import HermiteStepper
 from rtverify.simulate._kernel import run_batch
+from rtverify.status import BOUNDED_STATUSES, Status
 
 __all__ = ["Scenario", "SimulationOptions", "SimulationResult", "simulate", "initial_state"]
 
@@ -98,8 +99,8 @@ class SimulationResult:
     ----------
     scenarios : tuple of Scenario
     status : ndarray of str
-        ``"stable"`` or ``"unstable"`` (diverged: non-finite state or an error beyond the
-        thresholds of ``SimulationOptions``).
+        Per scenario a ``rtverify.status.Status`` value, as decided by :meth:`classify`:
+        ``"stable"``, ``"contact_lost"``, ``"growing"`` or ``"diverged"``.
     diverged_at_s : ndarray
         Time of divergence (s), NaN if none.
     contact_lost : ndarray of bool
@@ -135,8 +136,57 @@ class SimulationResult:
 
     @property
     def stable(self) -> np.ndarray:
-        """Boolean array: the run did not diverge."""
-        return self.status == "stable"
+        """Boolean array: status ``stable`` (bounded, contact kept, not growing)."""
+        return self.status == Status.STABLE.value
+
+    @property
+    def bounded(self) -> np.ndarray:
+        """Boolean array: the run stayed bounded over the horizon (its RMS values exist)."""
+        return np.isin(self.status, [s.value for s in BOUNDED_STATUSES])
+
+    def classify(self, *, floor_N: float = 1e-3, growth: float = 1.0) -> np.ndarray:
+        """The instability rule: one status per scenario (``rtverify.status.Status`` values).
+
+        ``diverged`` if the run diverged (non-finite state or an error beyond the thresholds
+        of ``SimulationOptions``); else ``contact_lost`` if the penetration ever reached zero;
+        else ``growing`` if the deviation from the 1-periodic steady state grows; else
+        ``stable``. The growth test uses D(t) = |e_F(t) − e_F(t − 1 s)| over the last second of
+        the recorded run: growing if max D over the second half of that second exceeds
+        ``growth`` × max D over its first half and ``floor_N``. Without recorded trajectories
+        (or with t_end < 2 s) no growth test is made.
+
+        Parameters
+        ----------
+        floor_N : float
+            Deviations below this (N) never count as growth.
+        growth : float
+            Growth factor that flags instability (default 1: any growth).
+
+        Returns
+        -------
+        ndarray of str
+        """
+        alive = np.isnan(self.diverged_at_s)
+        grow = np.zeros(alive.shape, dtype=bool)
+        tr = self.trajectories
+        if tr is not None and tr["t_s"][-1] >= 2.0 - 1e-9:
+            t = tr["t_s"]
+            e = tr["e_force_N"]
+            t_end = t[-1]
+            i1 = np.searchsorted(t, t_end - 1.0 - 1e-9)
+            lag = np.searchsorted(t, t[i1] + 1.0 - 1e-9) - i1
+            idx = np.arange(i1, t.size)
+            idx = idx[idx - lag >= 0]
+            with np.errstate(invalid="ignore"):
+                D = np.abs(e[idx] - e[idx - lag])
+                half = idx.size // 2
+                d1 = np.max(D[:half], axis=0)
+                d2 = np.max(D[half:], axis=0)
+                grow = ((d2 > growth * d1) & (d2 > floor_N)) | ~np.isfinite(d2)
+        out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
+        out[alive & grow] = Status.GROWING.value
+        out[alive & self.contact_lost] = Status.CONTACT_LOST.value
+        return np.array(out, dtype=str)
 
     def row(self, i: int) -> dict:
         """Scenario ``i`` as a plain dict (JSON-ready floats, None for missing values)."""
@@ -264,9 +314,9 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     window = (n_steps - n_metric0) * h
     rms = np.sqrt(acc * h / window) if window > 0 else np.full((3, N), np.nan)
     nan = np.where(alive, 1.0, np.nan)
-    return SimulationResult(
+    res = SimulationResult(
         scenarios=scenarios,
-        status=np.where(alive, "stable", "unstable"),
+        status=np.where(alive, Status.STABLE.value, Status.DIVERGED.value),
         diverged_at_s=diverged_at,
         contact_lost=contact_lost,
         rms_position_m=rms[0] * nan, rms_force_N=rms[1] * nan,
@@ -275,3 +325,5 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         dt_s=h, wall_s=time.perf_counter() - wall0,
         final_state=final, trajectories=rec,
     )
+    object.__setattr__(res, "status", res.classify())
+    return res

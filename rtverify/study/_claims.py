@@ -12,6 +12,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES, Status
+
 __all__ = ["check_claims", "CLAIMS"]
 
 #: Claim ids and the paper's wording.
@@ -30,7 +32,7 @@ _APPROX = (2.0 / 3.0, 1.5)  # "≈": ratio within a factor 1.5
 
 
 def _ok(df):
-    return df[df["status"].isin(["stable", "unstable"])]
+    return df[df["status"].isin([s.value for s in SIMULATION_STATUSES])]
 
 
 def _variants(df, kind):
@@ -143,7 +145,7 @@ def _limit(om, labels, cert):
         first_fail = float(fails_above["omega0_rad_s"].min()) if len(fails_above) else math.nan
         last_ok = (float(w_ok[w_ok < first_fail].max()) if np.isfinite(first_fail)
                    else float(w_ok.max()) if len(w_ok) else math.nan)
-        st = g[g["status"] == "stable"]["omega0_rad_s"]
+        st = g[g["status"].isin([s.value for s in BOUNDED_STATUSES])]["omega0_rad_s"]
         s = (f"{labels.get(v, v)}: simulation keeps contact and converges up to ω0 = "
              f"{last_ok:g} rad/s, fails from "
              + (f"{first_fail:g} rad/s" if np.isfinite(first_fail) else "— (none on the grid)")
@@ -203,7 +205,7 @@ def _monotone(tau, labels):
         parts = []
         for m, name in (("rms_position_m", "position"), ("rms_force_N", "force")):
             y = g[m].to_numpy(float)
-            y = np.where(g["status"] == "stable", y, np.inf)  # unstable = unbounded error
+            y = np.where(g["status"].isin([s.value for s in BOUNDED_STATUSES]), y, np.inf)  # diverged = unbounded
             dif = np.diff(y)
             inc = bool(np.all((dif > 0) | (np.isinf(y[1:]) & np.isinf(y[:-1]))))
             ok &= inc
@@ -260,9 +262,9 @@ def _theta2(th, labels):
             rp = g.loc[5.0, "rms_position_m"] / g.loc[10.0, "rms_position_m"] - 1
             rf = g.loc[5.0, "rms_force_N"] / g.loc[10.0, "rms_force_N"] - 1
             ev.append(f"{labels.get(v, v)} at {w:g} rad/s: position {rp:+.1%}, force {rf:+.1%}")
-    unst = th[th["status"] == "unstable"]
+    unst = th[th["status"] == Status.DIVERGED.value]
     if len(unst):
-        ev.append(f"{len(unst)} scenario(s) unstable")
+        ev.append(f"{len(unst)} scenario(s) diverged")
     return _row("theta2", "RMS change for θ2 = 5 relative to θ2 = 10: " + "; ".join(ev),
                 "sensitivity (informational)")
 

@@ -29,7 +29,7 @@ class TimeResponse:
     ----------
     spec : ScenarioSpec
     status : str
-        ``"stable"`` / ``"unstable"``.
+        Simulation status (``rtverify.status.Status`` value).
     t_s : ndarray (n,)
         Sample times (s).
     e_tangential_m, e_force_N : ndarray (n,)

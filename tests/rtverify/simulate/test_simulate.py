@@ -90,7 +90,7 @@ def test_divergence_is_reported_and_does_not_poison_the_batch():
     opt = SimulationOptions(t_end_s=1.5, t_metric_start_s=0.5)
     both = simulate([unstable, stable], options=opt)
     alone = simulate([stable], options=opt)
-    assert list(both.status) == ["unstable", "stable"]
+    assert list(both.status) == ["diverged", "stable"]
     assert 0 < both.diverged_at_s[0] < 1.5 and np.isnan(both.diverged_at_s[1])
     assert np.isnan(both.rms_force_N[0]) and np.isnan(both.rms_position_m[0])
     assert both.row(0)["rms_force_N"] is None
@@ -102,6 +102,10 @@ def test_contact_loss_is_detected():
     res = simulate([Scenario(pd_controller(400.0, 1e3), 1 / 400),
                     Scenario(pd_controller(400.0, 1e5), 1 / 400)])
     assert list(res.contact_lost) == [True, False]
+    # one status vocabulary: a bounded run that lost contact is not called stable
+    assert list(res.status) == ["contact_lost", "stable"]
+    assert list(res.stable) == [False, True] and list(res.bounded) == [True, True]
+    assert np.isfinite(res.rms_force_N).all()     # bounded runs keep their RMS values
 
 
 def test_recording():

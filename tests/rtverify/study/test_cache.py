@@ -71,7 +71,7 @@ def test_result_table_shape_and_units(tmp_path):
     for col in ("omega0_rad_s", "tau_m_s", "rms_position_m", "rms_force_N",
                 "rms_position_euclid_m", "max_force_N", "status", "key"):
         assert col in df
-    assert set(df["status"]) <= {"stable", "unstable"}
+    assert set(df["status"]) <= {"stable", "contact_lost", "growing", "diverged"}
     assert np.all(np.isfinite(df.loc[df["status"] == "stable", "rms_force_N"]))
 
 

@@ -24,7 +24,7 @@ def omega_sweep(limit_pd=800, h2_factor=3.0):
         pts = []
         for w in (200.0, 400.0, 800.0, 850.0):
             lim = limit_pd if kind == "pd" else 800
-            st = "stable" if w <= lim else "unstable"
+            st = "stable" if w <= lim else "diverged"
             pts.append((w, 1 / 400, st, 5e-6 * fac * 400 / w, 3.0 * fac * 400 / w))
         r += rows("omega0", v, kind, pts)
     return r
