@@ -9,6 +9,7 @@ synthesis    H∞ / H2 output-feedback synthesis, feasibility at fixed γ, bisec
 stability    Lyapunov, polytopic quadratic and affine parameter-dependent stability
 certificate  frozen, re-checkable certificates (float64 and exact rational)
 riccati      Riccati-based H∞ existence test (the independent cross-check)
+exact        exact rational arithmetic: Bareiss, rational inverse, Routh count, real roots
 
 Every LMI answer is a frozen result with a status in ``{"certified", "not_certified",
 "solver_failed", "infeasible"}`` and a :class:`~lmi.certificate.Certificate` whose

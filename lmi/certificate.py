@@ -20,13 +20,15 @@ Status values: ``"certified"`` (solver reported ``optimal`` *and* the float re-c
 
 from __future__ import annotations
 
-import math
 import types
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Callable, Mapping
 
 import numpy as np
+
+from .exact import fraction_array as _to_fraction_array
+from .exact import is_positive_definite_exact
 
 __all__ = [
     "Certificate",
@@ -93,16 +95,6 @@ class _Xp:
 
 float_xp = _Xp(False)
 exact_xp = _Xp(True)
-
-
-def _to_fraction_array(a):
-    a = np.asarray(a, dtype=float)
-    if not np.all(np.isfinite(a)):
-        raise ValueError("non-finite entries cannot be converted to exact rationals")
-    out = np.empty(a.shape, dtype=object)
-    for idx, v in np.ndenumerate(a):
-        out[idx] = Fraction(float(v))
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,52 +178,6 @@ def _apply_pow2(F, e, exact):
                 out[i, j] = F[i, j] * (Fraction(2) ** s)
         return out
     return np.ldexp(F, e[:, None] + e[None, :])
-
-
-def is_positive_definite_exact(F) -> tuple[bool, int]:
-    """Exact positive-definiteness test of a symmetric rational matrix.
-
-    Fraction-free Gaussian elimination (Bareiss) on the integer matrix ``L F`` (``L`` the
-    least common denominator): every pivot is a leading principal minor of ``L F``, and
-    ``F`` is positive definite iff they are all positive (Sylvester's criterion).
-
-    Parameters
-    ----------
-    F : array_like of fractions.Fraction or int
-        Square, exactly symmetric matrix.
-
-    Returns
-    -------
-    (bool, int)
-        Whether ``F`` is positive definite, and the index of the first non-positive leading
-        minor (``-1`` if none).
-    """
-    F = np.asarray(F, dtype=object)
-    n = F.shape[0]
-    if F.shape != (n, n):
-        raise ValueError(f"`F` must be square, got shape {F.shape}")
-    fr = [[Fraction(F[i, j]) for j in range(n)] for i in range(n)]
-    for i in range(n):
-        for j in range(i + 1, n):
-            if fr[i][j] != fr[j][i]:
-                raise ValueError("`F` must be exactly symmetric")
-    den = 1
-    for row in fr:
-        for v in row:
-            den = math.lcm(den, v.denominator)
-    M = [[int(v * den) for v in row] for row in fr]
-    prev = 1
-    for k in range(n):
-        piv = M[k][k]
-        if piv <= 0:
-            return False, k
-        for i in range(k + 1, n):
-            Mi, Mik = M[i], M[i][k]
-            Mk = M[k]
-            for j in range(k + 1, n):
-                Mi[j] = (Mi[j] * piv - Mik * Mk[j]) // prev
-        prev = piv
-    return True, -1
 
 
 @dataclass(frozen=True, eq=False)

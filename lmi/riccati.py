@@ -16,9 +16,9 @@ an admissible controller with ``||F_l(P, K)||∞ < γ`` exists iff
 
 under the standing assumptions: (A, B2) stabilisable, (C2, A) detectable, D12 full column
 rank, D21 full row rank, and the two jω-axis rank conditions.  A solver such as slycot's
-``sb10fd`` does *not* perform all four checks (see LMI_NOTES pitfall 10), which is why the
-test is written out here.  Riccati solutions use the ordered real Schur form of the
-Hamiltonian.
+``sb10fd`` returns controllers below the optimum without complaint, so it does *not* perform
+all four checks; that is why the test is written out here.  Riccati solutions use the ordered
+real Schur form of the Hamiltonian.
 """
 
 from __future__ import annotations
@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .plant import GeneralizedPlant, partition
+from .plant import GeneralizedPlant, PlantBlocks, partition
 
-__all__ = ["RiccatiTest", "hinf_riccati_test", "riccati_optimal_gamma"]
+__all__ = ["RiccatiTest", "NormalizedPlant", "normalize_blocks", "riccati_solutions",
+           "hinf_riccati_test", "riccati_optimal_gamma"]
 
 
 @dataclass(frozen=True)
@@ -61,42 +62,158 @@ class RiccatiTest:
         return bool(self.feasible)
 
 
-def _null_complement(M, tol=1e-12):
-    """Orthonormal basis (columns) of the orthogonal complement of range(M)."""
-    U, s, _ = np.linalg.svd(M, full_matrices=True)
-    r = int(np.sum(s > tol * max(1.0, s[0] if s.size else 0.0)))
-    return U[:, r:]
+@dataclass(frozen=True)
+class NormalizedPlant:
+    """Generalized plant with ``D12 = [0; I]`` and ``D21 = [0 I]`` after orthogonal z, w and
+    scaled u, y coordinates (``u = R12inv ũ``, ``ỹ = R21inv y``)."""
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    R12inv: np.ndarray
+    R21inv: np.ndarray
 
 
-def _stabilising_riccati(A, B, Q, S, R, *, imag_tol=1e-9):
-    """Stabilising X of AᵀX + XA + Q - (XB + S)R⁻¹(BᵀX + Sᵀ) = 0, or (None, reason)."""
-    n = A.shape[0]
-    try:
-        Rinv = np.linalg.inv(R)
-    except np.linalg.LinAlgError:
-        return None, "R singular"
-    At = A - B @ Rinv @ S.T
-    H = np.block([[At, -B @ Rinv @ B.T], [-(Q - S @ Rinv @ S.T), -At.T]])
-    ev = np.linalg.eigvals(H)
-    scale = max(1.0, np.abs(ev).max())
-    if np.min(np.abs(ev.real)) < imag_tol * scale:
-        return None, "Hamiltonian has imaginary-axis eigenvalues"
+def normalize_blocks(blk: PlantBlocks) -> NormalizedPlant:
+    """Transform plant blocks so that D12 = [0; I] and D21 = [0 I] (orthogonal z, w; scaled u, y).
+
+    Parameters
+    ----------
+    blk : PlantBlocks
+        ``(A, B1, B2, C1, C2, D11, D12, D21, D22)`` with ``D22 = 0``.
+
+    Returns
+    -------
+    NormalizedPlant
+
+    Raises
+    ------
+    ValueError
+        If ``D22 != 0``, ``D12`` lacks full column rank or ``D21`` full row rank.
+    """
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = (np.asarray(M, float) for M in blk)
+    ncon, nmeas = D12.shape[1], D21.shape[0]
+    if np.any(D22 != 0):
+        raise ValueError("D22 must be 0")
+    # D12 = Q [R; 0]  ->  Theta = flip(Q^T) so that Theta D12 = [0; R]
+    Q, R = np.linalg.qr(D12, mode="complete")
+    if np.linalg.matrix_rank(R[:ncon]) < ncon:
+        raise ValueError("D12 must have full column rank")
+    Theta = np.vstack([Q[:, ncon:].T, Q[:, :ncon].T])
+    R12inv = np.linalg.inv(R[:ncon])
+    # D21^T = Q2 [R2; 0] -> D21 = [R2^T 0] Q2^T ; Phi = [Q2[:, p2:], Q2[:, :p2]]^T
+    Q2, R2 = np.linalg.qr(D21.T, mode="complete")
+    if np.linalg.matrix_rank(R2[:nmeas]) < nmeas:
+        raise ValueError("D21 must have full row rank")
+    Phi = np.vstack([Q2[:, nmeas:].T, Q2[:, :nmeas].T])   # w~ = Phi w, w = Phi^T w~
+    R21inv = np.linalg.inv(R2[:nmeas].T)                   # D21 Phi^T = [0 R21]
+    return NormalizedPlant(
+        A=A, B1=B1 @ Phi.T, B2=B2 @ R12inv, C1=Theta @ C1, C2=R21inv @ C2,
+        D11=Theta @ D11 @ Phi.T, D12=Theta @ D12 @ R12inv, D21=R21inv @ D21 @ Phi.T,
+        R12inv=R12inv, R21inv=R21inv)
+
+
+def _stable_ric(H: np.ndarray, *, imag_tol: float):
+    """X = Ric(H) from the stable invariant subspace; None and a reason if H ∉ dom(Ric)."""
+    n = H.shape[0] // 2
+    lam = np.linalg.eigvals(H)
+    scale = max(1.0, float(np.max(np.abs(lam))))
+    if np.min(np.abs(lam.real)) <= imag_tol * scale:
+        return None, "imaginary-axis eigenvalue"
     T, Z, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
     if sdim != n:
-        return None, f"stable subspace has dimension {sdim} != {n}"
-    U1, U2 = Z[:n, :n], Z[n:, :n]
-    if np.linalg.cond(U1) > 1e12:
-        return None, "stable subspace not a graph (U1 singular)"
-    X = np.linalg.solve(U1.T, U2.T).T
-    if np.linalg.norm(X - X.T) > 1e-6 * max(1.0, np.linalg.norm(X)):
-        return None, "Riccati solution not symmetric"
-    return 0.5 * (X + X.T), "ok"
+        return None, "stable subspace has wrong dimension"
+    X1, X2 = Z[:n, :n], Z[n:, :n]
+    if np.linalg.cond(X1) > 1e12:
+        return None, "X1 singular (no stabilising solution)"
+    X = np.linalg.solve(X1.T, X2.T).T
+    X = 0.5 * (X + X.T)
+    return X, "ok"
+
+
+def riccati_solutions(blk: PlantBlocks, gamma: float, *, imag_tol: float = 1e-10,
+                      psd_tol: float = 1e-9, rho_margin: float = 1e-9):
+    """The four conditions at one γ plus the data of the central controller.
+
+    Parameters
+    ----------
+    blk : PlantBlocks
+        Plant blocks (``D22 = 0``).
+    gamma : float
+        Performance level γ > 0.
+    imag_tol : float
+        Hamiltonian eigenvalues with ``|Re λ| ≤ imag_tol · max|λ|`` count as imaginary.
+    psd_tol : float
+        ``X``, ``Y`` count as ``≥ 0`` if ``λ_min ≥ −psd_tol · max(1, λ_max)``.
+    rho_margin : float
+        Condition 4 is ``ρ(XY) < γ² (1 − rho_margin)`` (negative: accept the boundary).
+
+    Returns
+    -------
+    (RiccatiTest, dict or None)
+        The test and, if ``X`` and ``Y`` exist, a dict with the normalised plant ``N``,
+        ``X``, ``Y``, ``Ri``, ``Rti``, ``B``, ``C``, ``D1d``, ``Dd1`` and ``gamma``.
+    """
+    g = float(gamma)
+    N = normalize_blocks(blk)
+    ncon, nmeas = N.D12.shape[1], N.D21.shape[0]
+    A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
+    n = A.shape[0]
+    nw, nz = B1.shape[1], C1.shape[0]
+    # (1) blocks of D11 outside the reach of D12 / D21
+    D_top = D11[: nz - ncon, :]          # [D1111 D1112]
+    D_left = D11[:, : nw - nmeas]        # [D1111; D1121]
+    s1 = np.linalg.norm(D_top, 2) if D_top.size else 0.0
+    s2 = np.linalg.norm(D_left, 2) if D_left.size else 0.0
+    if not g > max(s1, s2) * (1 + 1e-12):
+        return RiccatiTest(False, g, "gamma <= norm of the unreachable part of D11"), None
+    B = np.hstack([B1, B2])
+    C = np.vstack([C1, C2])
+    D1d = np.hstack([D11, N.D12])        # D1.
+    Dd1 = np.vstack([D11, N.D21])        # D.1
+    R = D1d.T @ D1d
+    R[:nw, :nw] -= g * g * np.eye(nw)
+    Rt = Dd1 @ Dd1.T
+    Rt[:nz, :nz] -= g * g * np.eye(nz)
+    Ri, Rti = np.linalg.inv(R), np.linalg.inv(Rt)
+    H = (np.block([[A, np.zeros((n, n))], [-C1.T @ C1, -A.T]])
+         - np.vstack([B, -C1.T @ D1d]) @ Ri @ np.hstack([D1d.T @ C1, B.T]))
+    J = (np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]])
+         - np.vstack([C.T, -B1 @ Dd1.T]) @ Rti @ np.hstack([Dd1 @ B1.T, C]))
+    X, why = _stable_ric(H, imag_tol=imag_tol)
+    if X is None:
+        return RiccatiTest(False, g, f"X: {why}"), None
+    ex = np.linalg.eigvalsh(X)
+    if ex[0] < -psd_tol * max(1.0, abs(ex[-1])):
+        return RiccatiTest(False, g, "X not >= 0", min_eig_X=float(ex[0])), None
+    Y, why = _stable_ric(J, imag_tol=imag_tol)
+    if Y is None:
+        return RiccatiTest(False, g, f"Y: {why}", min_eig_X=float(ex[0])), None
+    ey = np.linalg.eigvalsh(Y)
+    if ey[0] < -psd_tol * max(1.0, abs(ey[-1])):
+        return (RiccatiTest(False, g, "Y not >= 0", min_eig_X=float(ex[0]),
+                            min_eig_Y=float(ey[0])), None)
+    rad = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
+    ok = rad < g * g * (1.0 - rho_margin)
+    test = RiccatiTest(ok, g, "ok" if ok else "spectral radius of XY >= gamma^2", rad,
+                       float(ex[0]), float(ey[0]))
+    data = dict(N=N, X=X, Y=Y, Ri=Ri, Rti=Rti, B=B, C=C, D1d=D1d, Dd1=Dd1, gamma=g)
+    return test, data
 
 
 def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
-                      gamma: float = 1.0, *, psd_tol: float = 1e-7,
-                      scale: bool = True) -> RiccatiTest:
+                      gamma: float = 1.0, *, psd_tol: float = 1e-7, imag_tol: float = 1e-10,
+                      rho_margin: float = 0.0, scale: bool = True) -> RiccatiTest:
     """Does a stabilising controller with ``||F_l(P, K)||∞ < gamma`` exist? (Riccati test)
+
+    The four conditions of the module docstring, evaluated after normalising
+    ``D12 → [0; I]`` and ``D21 → [0 I]`` (orthogonal changes of z and w, scalings of u and y,
+    under which the conditions are invariant).
 
     Parameters
     ----------
@@ -110,6 +227,10 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
         Relative tolerance for ``X ≥ 0``, ``Y ≥ 0`` (relative to their largest eigenvalue;
         in this problem class one of them is often singular, so its computed eigenvalues
         scatter around zero).
+    imag_tol : float
+        Hamiltonian eigenvalues with ``|Re λ| ≤ imag_tol · max|λ|`` count as imaginary.
+    rho_margin : float
+        Condition 4 is tested as ``ρ(XY) < γ² (1 − rho_margin)``.
     scale : bool
         Apply the exact power-of-two scaling of :mod:`lmi.synthesis` (states, signals,
         frequency) first; the four conditions are invariant under it.
@@ -128,47 +249,12 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
     if scale:
         from .synthesis import _apply_scaling, _choose_scaling
         blk = _apply_scaling(blk, _choose_scaling(blk, None))
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = blk
-    nw, nz = B1.shape[1], C1.shape[0]
-    if np.linalg.matrix_rank(D12) < ncon:
+    if np.linalg.matrix_rank(blk.D12) < ncon:
         raise ValueError("D12 must have full column rank for the Riccati test")
-    if np.linalg.matrix_rank(D21) < nmeas:
+    if np.linalg.matrix_rank(blk.D21) < nmeas:
         raise ValueError("D21 must have full row rank for the Riccati test")
-    g2 = gamma * gamma
-    D12p = _null_complement(D12)
-    D21p = _null_complement(D21.T)
-    lim = 0.0
-    if D12p.size:
-        lim = max(lim, np.linalg.norm(D12p.T @ D11, 2))
-    if D21p.size:
-        lim = max(lim, np.linalg.norm(D11 @ D21p, 2))
-    if not gamma > lim:
-        return RiccatiTest(False, gamma, f"gamma <= {lim:.6g} (D11 condition)")
-    # X
-    B = np.hstack([B1, B2])
-    D1 = np.hstack([D11, D12])
-    R = D1.T @ D1 - np.diag(np.r_[np.full(nw, g2), np.zeros(ncon)])
-    X, why = _stabilising_riccati(A, B, C1.T @ C1, C1.T @ D1, R)
-    if X is None:
-        return RiccatiTest(False, gamma, "X: " + why)
-    ex = np.linalg.eigvalsh(X)
-    if ex[0] < -psd_tol * max(1.0, abs(ex[-1])):
-        return RiccatiTest(False, gamma, "X not positive semidefinite", min_eig_X=float(ex[0]))
-    # Y (dual)
-    C = np.vstack([C1, C2])
-    Dd = np.vstack([D11, D21])
-    Rt = Dd @ Dd.T - np.diag(np.r_[np.full(nz, g2), np.zeros(nmeas)])
-    Y, why = _stabilising_riccati(A.T, C.T, B1 @ B1.T, B1 @ Dd.T, Rt)
-    if Y is None:
-        return RiccatiTest(False, gamma, "Y: " + why, min_eig_X=float(ex[0]))
-    ey = np.linalg.eigvalsh(Y)
-    if ey[0] < -psd_tol * max(1.0, abs(ey[-1])):
-        return RiccatiTest(False, gamma, "Y not positive semidefinite", min_eig_X=float(ex[0]),
-                           min_eig_Y=float(ey[0]))
-    rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
-    ok = rho < g2
-    return RiccatiTest(ok, gamma, "ok" if ok else "rho(XY) >= gamma^2", rho, float(ex[0]),
-                       float(ey[0]))
+    return riccati_solutions(blk, gamma, imag_tol=imag_tol, psd_tol=psd_tol,
+                             rho_margin=rho_margin)[0]
 
 
 def riccati_optimal_gamma(P, nmeas: int | None = None, ncon: int | None = None, *,

@@ -25,6 +25,9 @@ from fractions import Fraction
 import numpy as np
 import scipy.linalg as sla
 
+from lmi.exact import count_real_roots as _count_in
+from lmi.exact import first_positive_root as _exact_first_root
+from lmi.exact import routh_unstable_count
 from rtverify.closedloop import ForceController
 
 __all__ = [
@@ -342,46 +345,6 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0,
 
 
 # ----------------------------------------------------------------------------- exact checks
-def routh_unstable_count(coeffs_desc) -> int | None:
-    """Number of right-half-plane roots by the Routh array in exact arithmetic.
-
-    Parameters
-    ----------
-    coeffs_desc : sequence of numbers (converted to Fraction exactly)
-        Polynomial coefficients, highest power first; the leading one must be non-zero.
-
-    Returns
-    -------
-    int or None
-        Sign changes of the first column; None when a zero appears in the first column
-        (degenerate case: roots on or symmetric about the imaginary axis).
-    """
-    c = [Fraction(x) for x in coeffs_desc]
-    while c and c[0] == 0:
-        c.pop(0)
-    if not c:
-        return None
-    n = len(c) - 1
-    if n == 0:
-        return 0
-    r0 = c[0::2]
-    r1 = c[1::2]
-    width = len(r0)
-    r1 = r1 + [Fraction(0)] * (width - len(r1))
-    first = [r0[0], r1[0]]
-    rows = [r0, r1]
-    for _ in range(n - 1):
-        a, b = rows[-2], rows[-1]
-        if b[0] == 0:
-            return None
-        new = [(b[0] * a[j + 1] - a[0] * b[j + 1]) / b[0] for j in range(width - 1)] + [Fraction(0)]
-        rows.append(new)
-        first.append(new[0])
-    if any(x == 0 for x in first):
-        return None
-    return sum(1 for x, y in zip(first, first[1:]) if (x > 0) != (y > 0))
-
-
 def _exact_polys(controller: ForceController, kappa: float, lag: bool):
     import sympy as sp
 
@@ -429,24 +392,8 @@ def _exact_data(controller, kappa, lag):
     return coeffs, res, const_ok
 
 
-def _rat(x):
-    import sympy as sp
-
-    f = Fraction(x)
-    return sp.Rational(f.numerator, f.denominator)
-
-
-def _count_in(res, lo, hi) -> int | None:
-    """Real roots of the resultant in the closed interval [lo, hi] (exact Sturm count)."""
-    if res.is_zero:
-        return None
-    return int(res.count_roots(_rat(lo), _rat(hi)))
-
-
 def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> dict:
     """Exact checks of a claimed margin τ_max (see the module docstring)."""
-    import sympy as sp
-
     coeffs, res, const_ok = _exact_data(controller, kappa, lag) if data is None else data
     checks = {"nominal_stable": routh_unstable_count(coeffs(Fraction(0))) == 0,
               "constant_term_nonzero": const_ok}
@@ -457,7 +404,7 @@ def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> di
         if res.is_zero:
             checks["crossings_below"] = None
         else:
-            checks["crossings_below"] = int(res.count_roots(0, None)) - (1 if res.eval(0) == 0 else 0)
+            checks["crossings_below"] = _count_in(res, 0, None) - (1 if res.eval(0) == 0 else 0)
         checks["tau_lo_s"] = math.inf
         checks["tau_hi_s"] = math.inf
     else:
@@ -469,7 +416,7 @@ def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> di
         if res.is_zero:
             checks["crossings_below"] = None
         else:
-            cnt = int(res.count_roots(0, sp.Rational(tau_lo.numerator, tau_lo.denominator)))
+            cnt = _count_in(res, 0, tau_lo)
             if res.eval(0) == 0:
                 cnt -= 1            # τ = 0 itself is not in (0, τ_lo]
             checks["crossings_below"] = cnt
@@ -482,41 +429,6 @@ def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> di
 def _checks_ok(checks) -> bool:
     return bool(checks["nominal_stable"] and checks["stable_below"] and checks["unstable_above"]
                 and checks["crossings_below"] == 0 and checks["constant_term_nonzero"])
-
-
-def _exact_first_root(res, rel=1e-12):
-    """Smallest positive real root of the resultant, isolated exactly (float midpoint) or inf."""
-    import sympy as sp
-
-    if res.is_zero:
-        return None
-    r = res
-    if r.eval(0) == 0:                       # divide out the root at τ = 0
-        t = r.gen
-        while r.eval(0) == 0:
-            r = sp.Poly(sp.quo(r.as_expr(), t), t)
-    ivs = r.intervals(inf=0)
-    pos = sorted((Fraction(int(sp.Rational(a).p), int(sp.Rational(a).q)),
-                  Fraction(int(sp.Rational(b).p), int(sp.Rational(b).q))) for (a, b), _ in ivs
-                 if sp.Rational(b) > 0)
-    if not pos:
-        return math.inf
-    a, b = pos[0]
-    a = max(a, Fraction(0))
-    for _ in range(200):                    # bisection with exact sign evaluation
-        if b - a <= Fraction(rel) * b:
-            break
-        m = (a + b) / 2
-        va = r.eval(_rat(a)) if a > 0 else r.eval(0)
-        vm = r.eval(sp.Rational(m.numerator, m.denominator))
-        if vm == 0:
-            a = b = m
-            break
-        if (va > 0) == (vm > 0):
-            a = m
-        else:
-            b = m
-    return float((a + b) / 2)
 
 
 # ----------------------------------------------------------------------------- public

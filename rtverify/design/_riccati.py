@@ -8,64 +8,30 @@ an admissible K with ‖F_l(P, K)‖∞ < γ exists iff
   (iii) J∞ has a stabilising solution Y∞ ≥ 0,
   (iv)  ρ(X∞ Y∞) < γ².
 A synthesis routine that merely *returns* a controller is not such a test (slycot's sb10fd
-returns controllers below the optimum without complaint, LMI_NOTES pitfall 10), so every
-condition is checked here explicitly, with the margins reported.
+returns controllers below the optimum without complaint), so every condition is checked
+explicitly, with the margins reported; the test itself is :func:`lmi.riccati.hinf_riccati_test`
+(one implementation), this module adds the central controllers.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 
 import control
 import numpy as np
-import scipy.linalg as sla
+
+from lmi.plant import partition
+from lmi.riccati import (NormalizedPlant, RiccatiTest, hinf_riccati_test, normalize_blocks,
+                         riccati_solutions)
 
 __all__ = ["ExistenceTest", "hinf_exists", "central_hinf_controller", "central_hinf_descriptor",
            "descriptor_to_ss", "h2_controller_slycot", "normalize_plant"]
 
 
-@dataclass(frozen=True)
-class ExistenceTest:
-    """Outcome of the DGKF existence test at one γ.
-
-    Attributes
-    ----------
-    feasible : bool
-        All four conditions hold (with the margins below).
-    gamma : float
-        The tested γ.
-    reason : str
-        ``"ok"`` or the first condition that failed.
-    spectral_radius : float
-        ρ(X∞ Y∞) (nan if X or Y does not exist).
-    min_eig_X, min_eig_Y : float
-        Smallest eigenvalues of X∞, Y∞ (nan if absent).
-    """
-
-    feasible: bool
-    gamma: float
-    reason: str
-    spectral_radius: float = math.nan
-    min_eig_X: float = math.nan
-    min_eig_Y: float = math.nan
+#: The outcome of the existence test (one implementation, in :mod:`lmi.riccati`).
+ExistenceTest = RiccatiTest
 
 
-@dataclass(frozen=True)
-class _Normalized:
-    A: np.ndarray
-    B1: np.ndarray
-    B2: np.ndarray
-    C1: np.ndarray
-    C2: np.ndarray
-    D11: np.ndarray
-    D12: np.ndarray
-    D21: np.ndarray
-    R12inv: np.ndarray   # u = R12inv ũ
-    R21inv: np.ndarray   # ỹ = R21inv y
-
-
-def normalize_plant(P: control.StateSpace, nmeas: int, ncon: int) -> _Normalized:
+def normalize_plant(P: control.StateSpace, nmeas: int, ncon: int) -> NormalizedPlant:
     """Transform P so that D12 = [0; I] and D21 = [0 I] (orthogonal z, w; scaled u, y).
 
     Parameters
@@ -77,57 +43,18 @@ def normalize_plant(P: control.StateSpace, nmeas: int, ncon: int) -> _Normalized
 
     Returns
     -------
-    _Normalized
+    lmi.riccati.NormalizedPlant
         The normalised blocks and the input/output scalings.
     """
-    A, B, C, D = (np.asarray(M, float) for M in (P.A, P.B, P.C, P.D))
-    nw, nz = B.shape[1] - ncon, C.shape[0] - nmeas
-    B1, B2, C1, C2 = B[:, :nw], B[:, nw:], C[:nz], C[nz:]
-    D11, D12, D21, D22 = D[:nz, :nw], D[:nz, nw:], D[nz:, :nw], D[nz:, nw:]
-    if np.any(D22 != 0):
-        raise ValueError("D22 must be 0")
-    # D12 = Q [R; 0]  ->  Theta = flip(Q^T) so that Theta D12 = [0; R]
-    Q, R = np.linalg.qr(D12, mode="complete")
-    if np.linalg.matrix_rank(R[:ncon]) < ncon:
-        raise ValueError("D12 must have full column rank")
-    Theta = np.vstack([Q[:, ncon:].T, Q[:, :ncon].T])
-    R12 = R[:ncon]
-    R12inv = np.linalg.inv(R12)
-    # D21^T = Q2 [R2; 0] -> D21 = [R2^T 0] Q2^T ; Phi = [Q2[:, p2:], Q2[:, :p2]]^T
-    Q2, R2 = np.linalg.qr(D21.T, mode="complete")
-    if np.linalg.matrix_rank(R2[:nmeas]) < nmeas:
-        raise ValueError("D21 must have full row rank")
-    Phi = np.vstack([Q2[:, nmeas:].T, Q2[:, :nmeas].T])   # w~ = Phi w, w = Phi^T w~
-    R21 = R2[:nmeas].T                                     # D21 Phi^T = [0 R21]
-    R21inv = np.linalg.inv(R21)
-    return _Normalized(
-        A=A, B1=B1 @ Phi.T, B2=B2 @ R12inv, C1=Theta @ C1, C2=R21inv @ C2,
-        D11=Theta @ D11 @ Phi.T, D12=Theta @ D12 @ R12inv, D21=R21inv @ D21 @ Phi.T,
-        R12inv=R12inv, R21inv=R21inv)
-
-
-def _stable_ric(H: np.ndarray, *, imag_tol: float):
-    """X = Ric(H) from the stable invariant subspace; None and a reason if H ∉ dom(Ric)."""
-    n = H.shape[0] // 2
-    lam = np.linalg.eigvals(H)
-    scale = max(1.0, float(np.max(np.abs(lam))))
-    if np.min(np.abs(lam.real)) <= imag_tol * scale:
-        return None, "imaginary-axis eigenvalue"
-    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
-    if sdim != n:
-        return None, "stable subspace has wrong dimension"
-    X1, X2 = Z[:n, :n], Z[n:, :n]
-    if np.linalg.cond(X1) > 1e12:
-        return None, "X1 singular (no stabilising solution)"
-    X = np.linalg.solve(X1.T, X2.T).T
-    X = 0.5 * (X + X.T)
-    return X, "ok"
+    return normalize_blocks(partition(P, nmeas, ncon))
 
 
 def hinf_exists(P: control.StateSpace, nmeas: int, ncon: int, gamma: float, *,
                 imag_tol: float = 1e-10, psd_tol: float = 1e-9, rho_margin: float = 1e-9
                 ) -> ExistenceTest:
     """Full DGKF existence test: does a stabilising K with ‖F_l(P, K)‖∞ < γ exist?
+
+    :func:`lmi.riccati.hinf_riccati_test` on the unscaled plant with the design's tolerances.
 
     Parameters
     ----------
@@ -148,56 +75,14 @@ def hinf_exists(P: control.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     -------
     ExistenceTest
     """
-    return _dgkf(P, nmeas, ncon, gamma, imag_tol=imag_tol, psd_tol=psd_tol,
-                 rho_margin=rho_margin)[0]
+    return hinf_riccati_test(P, nmeas, ncon, gamma, imag_tol=imag_tol, psd_tol=psd_tol,
+                             rho_margin=rho_margin, scale=False)
 
 
 def _dgkf(P, nmeas, ncon, gamma, *, imag_tol=1e-10, psd_tol=1e-9, rho_margin=1e-9):
     """Existence test plus the data of the central controller (None if infeasible)."""
-    g = float(gamma)
-    N = normalize_plant(P, nmeas, ncon)
-    A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
-    n = A.shape[0]
-    nw, nz = B1.shape[1], C1.shape[0]
-    # (i) blocks of D11 outside the reach of D12 / D21
-    D_top = D11[: nz - ncon, :]          # [D1111 D1112]
-    D_left = D11[:, : nw - nmeas]        # [D1111; D1121]
-    s1 = np.linalg.norm(D_top, 2) if D_top.size else 0.0
-    s2 = np.linalg.norm(D_left, 2) if D_left.size else 0.0
-    if not g > max(s1, s2) * (1 + 1e-12):
-        return ExistenceTest(False, g, "gamma <= norm of the unreachable part of D11"), None
-    B = np.hstack([B1, B2])
-    C = np.vstack([C1, C2])
-    D1d = np.hstack([D11, N.D12])        # D1.
-    Dd1 = np.vstack([D11, N.D21])        # D.1
-    R = D1d.T @ D1d
-    R[:nw, :nw] -= g * g * np.eye(nw)
-    Rt = Dd1 @ Dd1.T
-    Rt[:nz, :nz] -= g * g * np.eye(nz)
-    Ri, Rti = np.linalg.inv(R), np.linalg.inv(Rt)
-    H = (np.block([[A, np.zeros((n, n))], [-C1.T @ C1, -A.T]])
-         - np.vstack([B, -C1.T @ D1d]) @ Ri @ np.hstack([D1d.T @ C1, B.T]))
-    J = (np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]])
-         - np.vstack([C.T, -B1 @ Dd1.T]) @ Rti @ np.hstack([Dd1 @ B1.T, C]))
-    X, why = _stable_ric(H, imag_tol=imag_tol)
-    if X is None:
-        return ExistenceTest(False, g, f"X: {why}"), None
-    ex = np.linalg.eigvalsh(X)
-    if ex[0] < -psd_tol * max(1.0, abs(ex[-1])):
-        return ExistenceTest(False, g, "X not >= 0", min_eig_X=float(ex[0])), None
-    Y, why = _stable_ric(J, imag_tol=imag_tol)
-    if Y is None:
-        return ExistenceTest(False, g, f"Y: {why}", min_eig_X=float(ex[0])), None
-    ey = np.linalg.eigvalsh(Y)
-    if ey[0] < -psd_tol * max(1.0, abs(ey[-1])):
-        return (ExistenceTest(False, g, "Y not >= 0", min_eig_X=float(ex[0]),
-                              min_eig_Y=float(ey[0])), None)
-    rad = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
-    ok = rad < g * g * (1.0 - rho_margin)
-    test = ExistenceTest(ok, g, "ok" if ok else "spectral radius of XY >= gamma^2", rad,
-                         float(ex[0]), float(ey[0]))
-    data = dict(N=N, X=X, Y=Y, Ri=Ri, Rti=Rti, B=B, C=C, D1d=D1d, Dd1=Dd1, gamma=g)
-    return test, data
+    return riccati_solutions(partition(P, nmeas, ncon), gamma, imag_tol=imag_tol,
+                             psd_tol=psd_tol, rho_margin=rho_margin)
 
 
 def central_hinf_descriptor(P: control.StateSpace, nmeas: int, ncon: int, gamma: float, *,
