@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .bisection import bisect_boundary
 from .plant import GeneralizedPlant, PlantBlocks, partition
 
 __all__ = ["RiccatiTest", "NormalizedPlant", "normalize_blocks", "riccati_solutions",
@@ -249,6 +250,9 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
     if scale:
         from .synthesis import _apply_scaling, _choose_scaling
         blk = _apply_scaling(blk, _choose_scaling(blk, None))
+    # the conditions do not depend on D22: K ↦ K (I − D22 K)⁻¹ maps the controllers of the
+    # given plant one-to-one onto those of the D22 = 0 plant, with the same closed loop
+    blk = blk._replace(D22=np.zeros_like(blk.D22))
     if np.linalg.matrix_rank(blk.D12) < ncon:
         raise ValueError("D12 must have full column rank for the Riccati test")
     if np.linalg.matrix_rank(blk.D21) < nmeas:
@@ -292,10 +296,5 @@ def riccati_optimal_gamma(P, nmeas: int | None = None, ncon: int | None = None, 
         hi, lo = lo, lo / 4
         if lo < 1e-12:
             return hi
-    while hi / lo > 1 + rtol:
-        mid = math.sqrt(lo * hi)
-        if hinf_riccati_test(P, nmeas, ncon, mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return bisect_boundary(lambda g: not hinf_riccati_test(P, nmeas, ncon, g), lo, hi,
+                           rtol=rtol, geometric=True, ratio_stop=True).hi

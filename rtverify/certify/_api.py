@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lmi.bisection import bisect_boundary
 from rtverify._validate import check_positive
 from rtverify.certify._floquet import floquet_multipliers
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
@@ -209,15 +210,7 @@ def certify_margin(kind: str, omega0_rad_s: float, delta_rad_s: float | None = N
 # ----------------------------------------------------------------------------- limits
 def _bisect(pred, lo: float, hi: float, rel_tol: float, max_iter: int = 60) -> float:
     """Largest x in [lo, hi] with pred(x) True, assuming pred(lo) True, pred(hi) False."""
-    for _ in range(max_iter):
-        if hi - lo <= rel_tol * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        if pred(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return bisect_boundary(pred, lo, hi, rtol=rel_tol, max_iter=max_iter).lo
 
 
 def _bracket(pred, start: float, grow: float = 1.5, max_expand: int = 30) -> tuple[float, float]:

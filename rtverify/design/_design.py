@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from lmi.bisection import bisect_boundary
 from rtverify._validate import check_positive
 from rtverify.closedloop import ForceController, pd_controller
 from rtverify.design._bandwidth import bandwidth
@@ -233,15 +234,9 @@ def max_rho(weights: MixedSensitivityWeights, *, route: str = "riccati", scaled:
     if not ok(lo):
         raise RuntimeError("no feasible rho even at rho = 1e-3 (synthesis assumptions violated?)")
     hi = hi * (1 - 1e-12)
-    it = 0
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-        it += 1
-    return RhoSearch(rho=lo, rho_upper=hi, iterations=it, route="riccati", scaled=scaled)
+    br = bisect_boundary(ok, lo, hi, rtol=rtol)
+    return RhoSearch(rho=br.lo, rho_upper=br.hi, iterations=br.iterations, route="riccati",
+                     scaled=scaled)
 
 
 def _finish(kind, Ks, W, *, rho, achieved, norm_kind, verified_norm_ok, method, details, t0):

@@ -53,6 +53,7 @@ from typing import Callable
 import control
 import numpy as np
 
+from lmi.bisection import bisect_boundary
 from rtverify.closedloop import ForceController, pd_controller
 
 __all__ = ["Candidate", "register_candidate", "unregister_candidate", "get_candidate",
@@ -341,11 +342,8 @@ def closed_loop_bandwidth(controller: ForceController) -> float:
     i = int(above[-1])
     if i == w.size - 1:
         return math.inf
-    lo, hi = w[i], w[i + 1]
-    for _ in range(50):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if mag(mid) >= level else (lo, mid)
-    return float(lo)
+    br = bisect_boundary(lambda x: mag(x) >= level, w[i], w[i + 1], max_iter=50, geometric=True)
+    return float(br.lo)
 
 
 def _margin(controller: ForceController, n_kappa: int = 5) -> float:
@@ -523,9 +521,7 @@ def _hinf_max_rho(make_plant, rho_hi, *, backoff=1e-3, rtol=1e-4):
     if ok(hi):
         lo = hi
     else:
-        while hi / lo > 1 + rtol:
-            mid = math.sqrt(lo * hi)
-            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        lo = bisect_boundary(ok, lo, hi, rtol=rtol, geometric=True, ratio_stop=True).lo
     r1 = lo * (1 - backoff)
     K1 = central_hinf_controller(make_plant(r1), 1, 1, 1.0)
     K2 = central_hinf_controller(make_plant(lo * (1 - 2 * backoff)), 1, 1, 1.0)

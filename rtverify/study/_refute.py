@@ -48,6 +48,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from lmi.bisection import bisect_boundary
 from rtverify.closedloop import ForceController
 from rtverify.model import StudyParams
 
@@ -246,10 +247,8 @@ def _edge_members(cand, disturbance, cache, salt, kappa, tau_hi) -> list[Member]
         if ok(hi):
             x = hi
         else:
-            for _ in range(int(e.get("iterations", 14))):
-                mid = math.sqrt(lo * hi)
-                lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-            x = lo
+            x = bisect_boundary(ok, lo, hi, max_iter=int(e.get("iterations", 14)),
+                                geometric=True).lo
         x = float(f"{x:.6g}")                 # readable, and the member is re-checked anyway
         out.append(_design_member(cand, {**base, knob: x}, disturbance, cache, salt))
     return out
