@@ -11,7 +11,7 @@ import shutil
 import time
 from pathlib import Path
 
-from rtverify.study import reproduce
+from rtverify.pipeline import reproduce
 
 
 def main(argv=None):

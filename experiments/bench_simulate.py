@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 from rtverify.simulate._reference import simulate_reference
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 from rtverify.simulate import Scenario, simulate
 
 

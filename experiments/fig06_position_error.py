@@ -6,7 +6,7 @@ H∞ controller (first controller of ``[time_response]`` in the config) at ω0 =
 
 from rtverify.report import figure_position_error_circle, save_figure
 from rtverify.report._experiments import parse_args
-from rtverify.report._reproduce import time_response_specs
+from rtverify.pipeline import time_response_specs
 from rtverify.study import time_response
 
 

@@ -6,7 +6,7 @@ Usage: ``python experiments/fig08_force_error_time.py [--out DIR]``.
 
 from rtverify.report import figure_force_error_time, save_figure
 from rtverify.report._experiments import parse_args
-from rtverify.report._reproduce import time_response_specs
+from rtverify.pipeline import time_response_specs
 from rtverify.study import time_response
 
 

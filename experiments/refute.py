@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     if args.jobs is not None and args.jobs < 1:
         print("argument --jobs: must be >= 1", file=sys.stderr)
         return 2
-    from rtverify.study._refute import refute
+    from rtverify.pipeline import refute
 
     cands = None if args.candidates is None else [c for c in args.candidates.split(",") if c]
     summary = refute(args.out, jobs=args.jobs, candidates=cands, cache=not args.no_cache,

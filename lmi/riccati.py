@@ -23,7 +23,6 @@ real Schur form of the Hamiltonian.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

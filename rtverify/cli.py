@@ -8,10 +8,11 @@ names the argument.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
+
+from rtverify import _io
 
 __all__ = ["main"]
 
@@ -59,22 +60,9 @@ def _finite(name: str):
 
 def _emit(args, payload: dict, lines: list[str]) -> None:
     if args.json:
-        print(json.dumps(payload, allow_nan=False, default=_json_default))
+        print(_io.dumps(payload, allow_nan=False))
     else:
         print("\n".join(lines))
-
-
-def _json_default(obj):
-    import numpy as np
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def _json_float(x):
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
 
 
 def _study_params(args):
@@ -87,7 +75,7 @@ def _study_params(args):
 
 def _force_controller(kind: str, omega0: float, delta):
     """The per-axis force controller of ``kind`` designed at ``omega0`` (rtverify.design)."""
-    from rtverify.closedloop import pd_controller
+    from rtverify.controller import pd_controller
     from rtverify.design import design_controller
     if kind == "pd" and delta is not None:     # any δ, including ∞ (the ideal PD)
         return pd_controller(omega0, delta), None
@@ -136,7 +124,7 @@ def cmd_simulate(args) -> int:
                "max_force_N")
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
-        "delta_rad_s": _json_float(args.delta), "ideal_derivative": args.delta == math.inf,
+        "delta_rad_s": _io.finite_or_none(args.delta), "ideal_derivative": args.delta == math.inf,
         "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
         "dt_s": res.dt_s, "order": ctrl.order, "stable": stable, "status": status,
         "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
@@ -174,12 +162,12 @@ def cmd_design(args) -> int:
     K = res.controller
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "order": int(res.order),
-        "dimension": int(res.dimension), "rho": _json_float(res.rho),
-        "bandwidth_rad_s": _json_float(res.bandwidth_rad_s),
-        "achieved_norm": _json_float(getattr(res, "achieved_norm", None)),
+        "dimension": int(res.dimension), "rho": _io.finite_or_none(res.rho),
+        "bandwidth_rad_s": _io.finite_or_none(res.bandwidth_rad_s),
+        "achieved_norm": _io.finite_or_none(getattr(res, "achieved_norm", None)),
         "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
         "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
-        "wall_s": _json_float(getattr(res, "wall_s", None)),
+        "wall_s": _io.finite_or_none(getattr(res, "wall_s", None)),
     }
     lines = [f"{args.controller} design at omega0 = {args.omega0:g} rad/s: order {res.order} "
              f"per axis (dimension {res.dimension}), rho = {res.rho}, "
@@ -195,8 +183,8 @@ def cmd_certify(args) -> int:
         raise UsageError("argument command: 'certify' is not yet available") from None
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
-               "delta_rad_s": _json_float(args.delta), "tau_max_s": _json_float(res.tau_max_s),
-               "crossing_rad_s": _json_float(getattr(res, "crossing_rad_s", None)),
+               "delta_rad_s": _io.finite_or_none(args.delta), "tau_max_s": _io.finite_or_none(res.tau_max_s),
+               "crossing_rad_s": _io.finite_or_none(getattr(res, "crossing_rad_s", None)),
                "certified": bool(res.certified), "method": str(res.method),
                "status": str(getattr(res, "status", ""))}
     lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s: tau_max = "
@@ -215,8 +203,8 @@ def cmd_limit(args) -> int:
     keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
             "omega0_max_floquet_rad_s")
     payload = {"controller": args.controller, "tau_m_s": args.tau_m,
-               "delta_rad_s": _json_float(args.delta),
-               **{k: _json_float(getattr(res, k, None)) for k in keys}}
+               "delta_rad_s": _io.finite_or_none(args.delta),
+               **{k: _io.finite_or_none(getattr(res, k, None)) for k in keys}}
     lines = [f"{args.controller} at tau_m = {args.tau_m:g} s:"] + [
         f"  {k} = {payload[k]}" for k in keys]
     _emit(args, payload, lines)
@@ -225,7 +213,7 @@ def cmd_limit(args) -> int:
 
 def cmd_reproduce(args) -> int:
     try:
-        from rtverify.study import reproduce
+        from rtverify.pipeline import reproduce
     except ImportError:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
     if args.jobs is not None and args.jobs < 1:
@@ -245,12 +233,12 @@ def cmd_reproduce(args) -> int:
 
 def cmd_refute(args) -> int:
     try:
-        from rtverify.study import refute
+        from rtverify.pipeline import refute
     except ImportError:
         raise UsageError("argument command: 'refute' is not yet available") from None
     summary = refute(args.out, jobs=args.jobs)
     payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
-    _emit(args, payload, [json.dumps(payload, indent=2, default=_json_default)])
+    _emit(args, payload, [_io.dumps(payload, indent=2)])
     return 0
 
 

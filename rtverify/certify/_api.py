@@ -16,7 +16,7 @@ from rtverify.certify._linear import kappa_range, kappa_rate_bound
 from rtverify.certify._lmi import robust_stability_lmi
 from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
                                       pd_omega0_limit_closed_form)
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 from rtverify.model import StudyParams
 
 __all__ = ["DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS", "MarginResult", "LimitResult", "make_controller",

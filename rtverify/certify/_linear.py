@@ -47,7 +47,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from rtverify.closedloop import ForceController, loop_signals
+from rtverify.closedloop import loop_signals
+from rtverify.controller import ForceController
 from rtverify.model import (StudyParams, TaskParams, inertia, inverse_kinematics, jacobian,
                             joint_acceleration)
 

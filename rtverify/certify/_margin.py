@@ -28,7 +28,7 @@ import scipy.linalg as sla
 from lmi.exact import count_real_roots as _count_in
 from lmi.exact import first_positive_root as _exact_first_root
 from lmi.exact import routh_unstable_count
-from rtverify.closedloop import ForceController
+from rtverify.controller import ForceController
 
 __all__ = [
     "LagMargin", "controller_polynomials", "loop_polynomials", "lag_margin",

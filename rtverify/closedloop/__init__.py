@@ -1,16 +1,14 @@
-"""The hybrid force/position closed loop of SPEC §3 around the evaluation model.
+"""The hybrid force/position closed loop around the evaluation model (paper Sec. 3).
 
 Public API
 ----------
-ForceController
-    SISO LTI force controller (A, B, C, D [, D_dot]) on the normal force error.
-pd_controller
-    PD with the tame differentiator, k_p = ω0², k_d = 2 ω0, pole δ.
 loop_signals, LoopSignals
     Errors and the commanded torque τ = τ0 + b v of the hybrid scheme for a batch.
+ForceController, pd_controller
+    Re-exported from :mod:`rtverify.controller` (the controller layer below this one).
 """
 
-from rtverify.closedloop._controller import ForceController, pd_controller
 from rtverify.closedloop._hybrid import LoopSignals, loop_signals
+from rtverify.controller import ForceController, pd_controller
 
 __all__ = ["ForceController", "pd_controller", "LoopSignals", "loop_signals"]

@@ -16,7 +16,7 @@ import numpy as np
 
 from lmi.bisection import bisect_boundary
 from rtverify._validate import check_positive
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 from rtverify.design._bandwidth import bandwidth
 from rtverify.design._reduce import (identify_vanishing_pole, minimal_realization,
                                      remove_pole_factor, balance_controller,

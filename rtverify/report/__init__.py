@@ -10,6 +10,8 @@ latex_table, Column
     A ``booktabs`` + ``siunitx`` table from a DataFrame.
 compile_report, latexmk_available, ReportBuild
     Compile ``paper/main.tex`` with latexmk.
+write_refutation, latex_ranking_table, latex_section
+    The refutation study's CSV tables, LaTeX table and section, and figure.
 """
 
 from rtverify.report._figures import (figure_controller_magnitudes, figure_force_error_circle,
@@ -18,10 +20,12 @@ from rtverify.report._figures import (figure_controller_magnitudes, figure_force
                                       save_figure, style_for)
 from rtverify.report._latex import Column, latex_escape, latex_table
 from rtverify.report._compile import ReportBuild, compile_report, latexmk_available
+from rtverify.report._refute import latex_ranking_table, latex_section, write_refutation
 
 __all__ = [
     "save_figure", "style_for", "figure_controller_magnitudes", "figure_position_error_circle",
     "figure_force_error_circle", "figure_force_error_time", "figure_rms_against",
     "figure_stability_boundary", "latex_table", "Column", "latex_escape",
     "compile_report", "latexmk_available", "ReportBuild",
+    "write_refutation", "latex_ranking_table", "latex_section",
 ]

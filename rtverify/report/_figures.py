@@ -46,7 +46,7 @@ def save_figure(fig, path: str | os.PathLike, *, formats: Sequence[str] = ("png"
     -------
     list of Path
     """
-    from rtverify.study._cache import atomic_write_bytes
+    from rtverify._io import atomic_write_bytes
     path = Path(path)
     out = []
     for fmt in formats:

@@ -17,7 +17,7 @@ from rtverify.report._figures import (figure_controller_magnitudes, figure_force
                                       figure_force_error_time, figure_position_error_circle,
                                       figure_rms_against, figure_stability_boundary, save_figure)
 from rtverify.report._latex import Column, latex_escape, latex_table
-from rtverify.study._cache import atomic_write_text
+from rtverify._io import atomic_write_text
 
 __all__ = ["design_summary", "make_fig05", "make_fig06_07_08", "make_fig09_10", "make_fig11_12",
            "make_fig_stability", "make_tables", "numeric_bandwidth_rad_s", "FIGURES", "TABLES"]

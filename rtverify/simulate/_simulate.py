@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from rtverify._validate import check_positive
-from rtverify.closedloop import ForceController
+from rtverify.controller import ForceController
 from rtverify.closedloop._kernel import pack_params
 from rtverify.model import StudyParams, inverse_kinematics
 from rtverify.simulate._integrator import HermiteStepper

@@ -16,18 +16,19 @@ time_response
     Recorded trajectories for Figs. 6-8.
 check_claims
     The paper's claims (SPEC §5) against the computed results.
-reproduce
-    Everything: sweeps, figures, tables, compiled report.
+
+``reproduce`` (everything: sweeps, figures, tables, compiled report) is in
+:mod:`rtverify.pipeline`, above this layer.
 """
 
-from rtverify.study._cache import RowCache, atomic_write_bytes, atomic_write_text
+from rtverify._io import atomic_write_bytes, atomic_write_text
+from rtverify.study._cache import RowCache
 from rtverify.study._config import (CONFIG_DIR, ConfigError, ControllerConfig, StudyConfig,
                                     SweepConfig, load_config, parse_config)
 from rtverify.study._evaluate import (Chunk, ControllerUnavailable, default_controller_factory,
                                       design_available, evaluate_chunk)
 from rtverify.study._spec import CONTROLLER_KINDS, ScenarioSpec, code_salt
 from rtverify.study._sweep import plan_chunks, run_sweep, write_table
-from rtverify.study._refute import refute  # noqa: F401  (issue 7, rtverify refute)
 
 __all__ = [
     "ScenarioSpec", "CONTROLLER_KINDS", "code_salt",
@@ -37,17 +38,12 @@ __all__ = [
     "atomic_write_text",
     "default_controller_factory", "evaluate_chunk", "Chunk", "ControllerUnavailable",
     "design_available",
-    "reproduce", "ReproduceResult", "check_claims", "CLAIMS", "run_study", "certified_margins",
+    "check_claims", "CLAIMS", "run_study", "certified_margins",
     "time_response", "TimeResponse",
 ]
 
 
 def __getattr__(name):
-    # ``reproduce`` lives in rtverify.report (it draws figures); exposed here lazily so that
-    # importing the study layer does not import matplotlib.
-    if name in ("reproduce", "ReproduceResult"):
-        from rtverify.report import _reproduce
-        return getattr(_reproduce, name)
     if name in ("check_claims", "CLAIMS"):
         from rtverify.study import _claims
         return getattr(_claims, name)

@@ -11,7 +11,7 @@ import threading
 from dataclasses import dataclass
 from typing import Callable
 
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 from rtverify.model import RobotParams, StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 

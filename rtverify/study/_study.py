@@ -146,6 +146,6 @@ def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
     df = pd.DataFrame(rows, columns=cols)
     df.attrs["note"] = ""
     if path is not None and not df["note"].astype(bool).any():
-        from rtverify.study._cache import atomic_write_text
+        from rtverify._io import atomic_write_text
         atomic_write_text(path, json.dumps(rows))   # repr floats: exact round trip
     return df

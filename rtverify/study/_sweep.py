@@ -12,7 +12,8 @@ from typing import Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from rtverify.study._cache import RowCache, atomic_write_bytes
+from rtverify._io import atomic_write_bytes
+from rtverify.study._cache import RowCache
 from rtverify.study._evaluate import (CACHEABLE, RESULT_COLUMNS, Chunk, evaluate_chunk,
                                       factory_salt)
 from rtverify.study._executors import executor_slots, map_unordered

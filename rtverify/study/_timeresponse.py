@@ -14,7 +14,7 @@ import numpy as np
 
 from rtverify.model import RobotParams, StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
-from rtverify.study._cache import atomic_write_bytes
+from rtverify._io import atomic_write_bytes
 from rtverify.study._evaluate import SIMULATION_LOCK, default_controller_factory, factory_salt
 from rtverify.study._spec import ScenarioSpec, _canonical, code_salt
 

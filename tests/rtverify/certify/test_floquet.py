@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rtverify.certify import floquet_multipliers, reference_orbit, simulated_instability
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 from rtverify.model import StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 

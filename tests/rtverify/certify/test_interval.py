@@ -8,7 +8,7 @@ import pytest
 from rtverify.certify import (interval_certificate_over_kappa, lag_interval_certificate,
                               lag_margin, margin_over_kappa, normal_axis_matrix,
                               pd_lag_margin_closed_form)
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 
 KAPPA = (40002.509240054715, 161986.2726539072)        # κ' range along the circle (1/s²)
 TAU = (1 / 800, 1 / 200)

@@ -9,7 +9,7 @@ import scipy.linalg as sla
 from rtverify.certify import (ControllerBatch, closed_loop_rhs, fd_jacobian, frozen_configuration,
                               frozen_loop_matrix, held_equilibrium, kappa_range,
                               normal_axis_matrix, task_coordinates_transform)
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 from rtverify.model import StudyParams
 
 PARAMS = StudyParams()

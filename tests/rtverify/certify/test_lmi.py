@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rtverify.certify import kappa_range, kappa_rate_bound, robust_stability_lmi
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 
 KR = kappa_range()
 RATE = kappa_rate_bound()

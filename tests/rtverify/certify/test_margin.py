@@ -10,7 +10,7 @@ from hypothesis import given, settings, strategies as st
 from rtverify.certify import (lag_margin, normal_axis_matrix, pd_lag_margin_closed_form,
                               pd_omega0_limit_closed_form, routh_unstable_count)
 from rtverify.certify._margin import _exact_check
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 
 KAPPA = 4.0e4
 

@@ -6,7 +6,8 @@ import control
 import numpy as np
 import pytest
 
-from rtverify.closedloop import ForceController, loop_signals, pd_controller
+from rtverify.closedloop import loop_signals
+from rtverify.controller import ForceController, pd_controller
 from rtverify.model import StudyParams, jacobian, jacobian_dot, joint_acceleration
 
 RNG = np.random.default_rng(7)

@@ -8,11 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rtverify.closedloop import pd_controller
-from rtverify.design.candidates import (Candidate, as_force_controller, closed_loop_bandwidth,
+from rtverify.controller import pd_controller
+from rtverify.refute.candidates import (Candidate, as_force_controller, closed_loop_bandwidth,
                                         get_candidate, register_candidate,
                                         surrogate_rms_force, unregister_candidate)
-from rtverify.study._refute import controller_key, qualify_and_rank, refute
+from rtverify.pipeline import refute
+from rtverify.refute import controller_key, qualify_and_rank
 
 GRID = (1.0 / 800.0, 1.0 / 200.0)
 

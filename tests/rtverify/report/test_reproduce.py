@@ -10,7 +10,7 @@ from rtverify.report import latexmk_available
 from rtverify.report._paper import FIGURES, TABLES
 from rtverify.study import load_config
 from rtverify.study._claims import CLAIMS
-from rtverify.study import reproduce
+from rtverify.pipeline import reproduce
 
 TINY = textwrap.dedent("""
     [study]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.controller import ForceController, pd_controller
 from rtverify.model import StudyParams, penetration, forward_kinematics
 from rtverify.simulate import Scenario, SimulationOptions, initial_state, simulate
 from rtverify.simulate._reference import simulate_reference

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from rtverify.closedloop import pd_controller
+from rtverify.controller import pd_controller
 from rtverify.study import ScenarioSpec
 
 FAST = dict(t_end_s=0.06, dt_s=5e-4, t_metric_start_s=0.02)

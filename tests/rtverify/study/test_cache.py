@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from rtverify.study import RowCache, ScenarioSpec, run_sweep
-from rtverify.study._cache import atomic_write_text
+from rtverify._io import atomic_write_text
 
 from .conftest import FAST, counting_factory, fast_specs
 

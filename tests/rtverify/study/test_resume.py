@@ -19,7 +19,7 @@ OMEGAS = tuple(100.0 + 50.0 * i for i in range(N))
 
 SCRIPT = textwrap.dedent("""
     import sys, time, math
-    from rtverify.closedloop import pd_controller
+    from rtverify.controller import pd_controller
     from rtverify.study import ScenarioSpec, run_sweep
     FAST = dict(t_end_s=0.06, dt_s=5e-4, t_metric_start_s=0.02)
     def slow_factory(kind, w, opts):

@@ -1,15 +1,22 @@
-"""SISO LTI force controllers acting on the normal force error (SPEC §3–4)."""
+"""SISO LTI force controllers acting on the normal force error (paper Sec. 3, eq. 10).
+
+:class:`ForceController` is the one controller type of the package; :func:`as_force_controller`
+coerces whatever a user brings — a python-control ``StateSpace`` or ``TransferFunction``, an
+``(A, B, C, D)`` tuple, a design result — at the edge, with a clear error for a MIMO, improper
+or discrete-time system.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+import control
 import numpy as np
 
 from rtverify._validate import check_positive
 
-__all__ = ["ForceController", "pd_controller"]
+__all__ = ["ForceController", "pd_controller", "as_force_controller", "ControllerLike"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +97,22 @@ class ForceController:
             raise ValueError("`sys` must be a continuous-time system (dt = 0)")
         return cls(A=A, B=B, C=C, D=D.reshape(-1)[0] if D.size else 0.0, name=name)
 
+    def to_statespace(self, *, name: str | None = None) -> control.StateSpace:
+        """The controller as a ``control.StateSpace`` with input ``e_F`` and output ``v``.
+
+        Raises
+        ------
+        ValueError
+            For the ideal PD (``D_dot != 0``), which is improper and has no state-space form.
+        """
+        if self.D_dot != 0:
+            raise ValueError("the ideal PD (D_dot != 0, delta = inf) is improper and has no "
+                             "state-space realisation; use a finite `delta_rad_s`")
+        n = self.order
+        return control.ss(self.A, self.B.reshape(n, 1), self.C.reshape(1, n),
+                          [[self.D]], inputs=["e_F"], outputs=["v"],
+                          states=[f"z{i}" for i in range(n)], name=name or self.name)
+
     def frequency_response(self, omega_rad_s) -> np.ndarray:
         """K(jω) as a complex array (ideal derivative term included)."""
         w = np.atleast_1d(np.asarray(omega_rad_s, float))
@@ -124,3 +147,76 @@ def pd_controller(omega0_rad_s: float, delta_rad_s: float = math.inf) -> ForceCo
         return ForceController(A=np.zeros((0, 0)), B=np.zeros(0), C=np.zeros(0), D=kp,
                                D_dot=kd, name="pd")
     return ForceController(A=[[-delta]], B=[delta], C=[-kd * delta], D=kp + kd * delta, name="pd")
+
+
+#: What the public functions accept as a controller (coerced by :func:`as_force_controller`).
+ControllerLike = "ForceController | control.StateSpace | control.TransferFunction | (A, B, C, D)"
+
+
+def as_force_controller(controller, *, name: str | None = None) -> ForceController:
+    """Coerce a controller given in any supported form to a :class:`ForceController`.
+
+    Parameters
+    ----------
+    controller : ForceController, control.StateSpace, control.TransferFunction, tuple or result
+        A SISO, proper, continuous-time LTI controller ``v = K(s) e_F`` (input: normal force
+        error in N; output in N/s², the units of the design loop): a ``ForceController``; a
+        python-control ``StateSpace`` or ``TransferFunction``; a tuple ``(A, B, C, D)``; or an
+        object with a ``force_controller`` attribute (a design result).
+    name : str, optional
+        Label of the returned controller (default: the system's name, or ``"lti"``).
+
+    Returns
+    -------
+    ForceController
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` is none of the supported forms.
+    ValueError
+        If the system is MIMO, improper or discrete-time.
+    """
+    if isinstance(controller, ForceController):
+        return controller if name is None else ForceController(
+            controller.A, controller.B, controller.C, controller.D, controller.D_dot, name)
+    fc = getattr(controller, "force_controller", None)
+    if isinstance(fc, ForceController):
+        return as_force_controller(fc, name=name)
+    if isinstance(controller, control.TransferFunction):
+        _check_siso_ct(controller)
+        num = np.trim_zeros(np.atleast_1d(np.asarray(controller.num[0][0], float)), "f")
+        den = np.trim_zeros(np.atleast_1d(np.asarray(controller.den[0][0], float)), "f")
+        if num.size > den.size:
+            raise ValueError(f"`controller` must be proper (numerator degree {num.size - 1} > "
+                             f"denominator degree {den.size - 1})")
+        label = name or _sys_name(controller)
+        return ForceController.from_statespace(control.ss(controller), name=label)
+    if isinstance(controller, control.StateSpace):
+        _check_siso_ct(controller)
+        return ForceController.from_statespace(controller, name=name or _sys_name(controller))
+    if isinstance(controller, (tuple, list)) and len(controller) == 4:
+        A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) if np.size(m) else
+                      np.zeros((0, 0)) for m in controller)
+        if np.size(D) != 1:
+            raise ValueError(f"`controller` must be SISO: D has shape {np.shape(controller[3])}")
+        n = A.shape[0] if A.size else 0
+        return ForceController(A=A if n else np.zeros((0, 0)), B=np.reshape(B, -1)[:n],
+                               C=np.reshape(C, -1)[:n], D=float(np.reshape(D, -1)[0]),
+                               name=name or "lti")
+    raise TypeError("`controller` must be a ForceController, a control.StateSpace or "
+                    "TransferFunction, an (A, B, C, D) tuple or a design result "
+                    f"(DesignResult), got {type(controller).__name__}")
+
+
+def _check_siso_ct(sys) -> None:
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ValueError(f"`controller` must be SISO (input e_F, output v), got "
+                         f"{sys.ninputs} inputs and {sys.noutputs} outputs")
+    if not control.isctime(sys, strict=False) or (sys.dt not in (0, None)):
+        raise ValueError(f"`controller` must be continuous-time (dt = 0), got dt = {sys.dt!r}")
+
+
+def _sys_name(sys) -> str:
+    nm = getattr(sys, "name", None)
+    return "lti" if not nm or str(nm).startswith("sys[") else str(nm)

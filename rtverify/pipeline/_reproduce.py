@@ -17,7 +17,7 @@ import pandas as pd
 from rtverify.report._compile import PAPER_DIR, ReportBuild, compile_report
 from rtverify.report._paper import (design_summary, make_fig05, make_fig06_07_08, make_fig09_10,
                                     make_fig11_12, make_fig_stability, make_tables)
-from rtverify.study._cache import atomic_write_text
+from rtverify._io import atomic_write_text
 from rtverify.study._claims import check_claims
 from rtverify.study._config import StudyConfig, load_config
 from rtverify.study._spec import ScenarioSpec

@@ -1,14 +1,14 @@
-"""Refutation candidates (SPEC §6 "Refutation", issue 7): designs that might beat the PD.
+"""Refutation candidates: designs that might beat the paper's PD, in a registry users can extend.
 
 Each candidate is a design function ``design(**params) -> ForceController | DesignResult``
 plus the parameter sets at which the refutation study evaluates it, registered under a name
 so that users can add their own::
 
-    from rtverify.design.candidates import Candidate, register_candidate
+    from rtverify.refute import Candidate, register_candidate
     register_candidate(Candidate("my_design", "my design", "classical", my_design,
                                  grid=({"omega0_rad_s": 300.0},)))
 
-The study (``rtverify.study.refute``) designs every member, certifies it (analytic lag
+The study (:func:`rtverify.refute.run_refutation`) designs every member, certifies it (analytic lag
 margin and LMI) and simulates it; nothing a candidate says about itself is trusted.
 
 Families and what they know about the drive lag 1/(τ_m s + 1), τ_m ∈ [1/800, 1/200] s:
@@ -19,7 +19,7 @@ Families and what they know about the drive lag 1/(τ_m s + 1), τ_m ∈ [1/800,
     PD with free gains (k_p, k_d), tuned by Nelder–Mead on the surrogate below.
 ``hinf_lag_cover``
     H∞ mixed sensitivity on 1/s² with W3 = c τ_c s/(τ_c s + 1), the multiplicative cover of
-    the lag for every τ ∈ [0, τ_c] (LMI_NOTES "Uncertain drive lag"); W1 the paper's.
+    the lag for every τ ∈ [0, τ_c] (|1/(τ s + 1) − 1| ≤ |W3(jω)| for all ω); W1 the paper's.
 ``hinf_nominal_lag``
     H∞ with the paper's weights on the design plant 1/(s²(τ_d s + 1) + τ_d κ s) that contains
     the lag (and the lagged force compensation, κ = K_e/m_n) at a design τ_d.
@@ -47,26 +47,26 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import control
 import numpy as np
 
 from lmi.bisection import bisect_boundary
-from rtverify.closedloop import ForceController, pd_controller
+from rtverify.certify import controller_polynomials, kappa_range, lag_margin
+from rtverify.controller import ForceController, pd_controller
+from rtverify.controller import as_force_controller as _coerce_controller
 
 __all__ = ["Candidate", "register_candidate", "unregister_candidate", "get_candidate",
            "candidate_names", "registry", "as_force_controller",
            "design_pd_paper", "design_pd_free", "design_pd_lag", "design_hinf_lag_cover",
            "design_hinf_nominal_lag", "design_h2_lag_cover", "design_fixed_order_opt",
-           "surrogate_rms_force", "closed_loop_bandwidth", "pd_controller_free", "DEFAULT_DISTURBANCE", "TAU_RANGE_S", "BANDWIDTH_CAP_RAD_S", "DYNAMIC_DELTA_RAD_S", "KAPPA_RANGE_1_S2",
+           "surrogate_rms_force", "closed_loop_bandwidth", "pd_controller_free", "DEFAULT_DISTURBANCE", "TAU_RANGE_S", "BANDWIDTH_CAP_RAD_S", "DYNAMIC_DELTA_RAD_S",
            "pd_lag_controller", "fixed_order_controller"]
 
 #: The drive time-constant interval of the criterion (s).
 TAU_RANGE_S = (1.0 / 800.0, 1.0 / 200.0)
-#: κ' = K_e/m_n over the circle (1/s²), paper robot; the study uses certify's kappa_range().
-KAPPA_RANGE_1_S2 = (40002.5, 161986.3)
 #: (k, |D_k|/τ_m) for harmonics k = 1…20 of the 1 Hz task: the equivalent disturbance of the
 #: normal axis (N/s² per s of τ_m; E_k = D_k H_K in N), extracted from the simulated PD
 #: ω0 = 400 rad/s, δ = 10⁶ rad/s, τ_m = 1/200 s. D_k/τ_m agrees to < 3 % for k ≤ 10 across
@@ -185,18 +185,24 @@ def registry() -> dict[str, Candidate]:
 
 
 def as_force_controller(result, name: str = "candidate") -> ForceController:
-    """ForceController from a design result (ForceController, DesignResult or StateSpace)."""
+    """ForceController from what a design returned.
+
+    A ``ForceController`` or a design result (``force_controller`` attribute) is taken as it
+    is; a ``control.StateSpace`` / ``TransferFunction`` or an ``(A, B, C, D)`` tuple is
+    coerced by :func:`rtverify.controller.as_force_controller` under ``name``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`rtverify.controller.as_force_controller` (unsupported type; MIMO, improper
+        or discrete-time system).
+    """
     if isinstance(result, ForceController):
         return result
     fc = getattr(result, "force_controller", None)
     if isinstance(fc, ForceController):
         return fc
-    if isinstance(result, control.StateSpace):
-        return ForceController.from_statespace(result, name=name)
-    if isinstance(result, control.TransferFunction):
-        return ForceController.from_statespace(control.ss(result), name=name)
-    raise TypeError("a design must return a ForceController, a DesignResult or a SISO "
-                    f"control system, got {type(result).__name__}")
+    return _coerce_controller(result, name=name)
 
 
 # ============================================================================ helpers
@@ -270,11 +276,8 @@ fixed_order_controller = pd_lag_controller
 # ============================================================================ surrogate
 @functools.lru_cache(maxsize=1)
 def _kappa_interval():
-    try:
-        from rtverify.certify import kappa_range
-        return tuple(kappa_range())
-    except Exception:  # pragma: no cover - certify not importable
-        return KAPPA_RANGE_1_S2
+    """κ' = K_e/m_n over the circle (1/s²) of the default study (the one definition)."""
+    return tuple(kappa_range())
 
 
 def surrogate_rms_force(controller: ForceController, disturbance=DEFAULT_DISTURBANCE, *,
@@ -299,7 +302,6 @@ def surrogate_rms_force(controller: ForceController, disturbance=DEFAULT_DISTURB
         max over τ_m of sqrt(2 Σ_k |D_k|² |H_K(j 2πk)|²) (N); inf if the nominal loop is
         not stable.
     """
-    from rtverify.certify import controller_polynomials
 
     num, den = controller_polynomials(controller)
     kap = 0.5 * sum(_kappa_interval()) if kappa_1_s2 is None else float(kappa_1_s2)
@@ -326,7 +328,6 @@ def closed_loop_bandwidth(controller: ForceController) -> float:
     The largest ω with |T(jω)| ≥ max |T| / √2, on a log grid 10⁻¹…10⁷ rad/s refined by
     bisection. inf if |T| has not dropped below the level at 10⁷ rad/s.
     """
-    from rtverify.certify import controller_polynomials
 
     num, den = controller_polynomials(controller)
 
@@ -348,7 +349,6 @@ def closed_loop_bandwidth(controller: ForceController) -> float:
 
 def _margin(controller: ForceController, n_kappa: int = 5) -> float:
     """Float lag margin (s), minimum over ``n_kappa`` configurations (optimiser use only)."""
-    from rtverify.certify import lag_margin
 
     worst = math.inf
     for kap in np.linspace(*_kappa_interval(), n_kappa):

@@ -1,0 +1,63 @@
+"""``refute``: run the refutation study and write its tables, LaTeX section and figure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+from rtverify.model import StudyParams
+from rtverify.refute import TAU_GRID_S, run_refutation
+from rtverify.report import write_refutation
+
+__all__ = ["refute"]
+
+
+def refute(out_dir, *, jobs: int | None = None, candidates=None,
+           tau_grid_s: Sequence[float] = TAU_GRID_S, params: StudyParams | None = None,
+           sim_options: dict | None = None, cache: bool = True, lmi: bool = True,
+           convergence_check: bool = True, progress: bool = True,
+           write: bool = True) -> dict:
+    """Run the refutation study (:func:`rtverify.refute.run_refutation`) and write its outputs.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output directory: ``refute_members.csv`` (every design), ``refute_ranking.csv``,
+        ``refute_ranking_bandwidth.csv``, ``refute_simulations.csv``, ``refute_summary.json``,
+        ``refute_table.tex``, ``refute_tau_max.{png,pdf}``, ``refute_section.tex``; the cache
+        in ``cache/``.
+    jobs : int, optional
+        Worker processes for the simulations (default: all usable cores).
+    candidates : sequence of str or Candidate, optional
+        Default: every registered candidate. The order does not matter.
+    tau_grid_s : sequence of float
+        τ_m grid of the simulations (s); its min and max are the certified interval.
+    params : StudyParams, optional
+    sim_options : dict, optional
+        Keyword arguments of ``SimulationOptions`` (default: the study defaults, 2 s).
+    cache : bool
+        Use the content-addressed cache under ``out_dir/cache``.
+    lmi : bool
+        Run the LMI certificate (False: nobody qualifies; for quick looks only).
+    convergence_check : bool
+        Re-simulate each candidate's leading members at half the step.
+    progress : bool
+        tqdm progress bars on stderr.
+    write : bool
+        Write the files (False: return the summary only).
+
+    Returns
+    -------
+    dict
+        JSON-ready summary: ``criterion``, ``ranking`` (list of rows), ``ranking_bandwidth``,
+        ``verdict``, ``verdict_bandwidth``, ``n_members``, ``n_qualified``, ``timings_s``,
+        ``cache`` (hits/misses), ``files``.
+    """
+    out = Path(out_dir)
+    result = run_refutation(out / "cache" if cache else None, jobs=jobs, candidates=candidates,
+                            tau_grid_s=tau_grid_s, params=params, sim_options=sim_options,
+                            lmi=lmi, convergence_check=convergence_check, progress=progress)
+    summary = result.summary
+    if write:
+        summary["files"] = write_refutation(out, result)
+    return summary
