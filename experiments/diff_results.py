@@ -26,7 +26,7 @@ import pandas as pd
 
 #: Columns / JSON keys that are not results (timings, cache bookkeeping, cache keys).
 IGNORED_FIELDS = frozenset({"key", "design_s", "wall_s", "wall_time_s", "elapsed_s", "cache",
-                            "timings", "solve_s", "cache_hits", "cache_misses"})
+                            "timings", "timings_s", "solve_s", "cache_hits", "cache_misses", "cert_s"})
 #: Files that are not result tables.
 IGNORED_NAMES = frozenset({"timings.json", "main.tex", "meta.tex"})
 TABLE_SUFFIXES = (".csv", ".parquet", ".json", ".tex")
