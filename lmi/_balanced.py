@@ -39,8 +39,8 @@ import numpy as np
 from . import _scaling
 from ._solver import solve as _solve
 from ._synthesis_common import SDP_STRICTNESS
-from .certificate import (Certificate, Verification, exact_xp, is_positive_definite_exact,
-                          _apply_pow2, _pow2_scaling, _readonly)
+from .certificate import Certificate, Verification, exact_xp, _apply_pow2, _pow2_scaling, _readonly
+from .exact import is_positive_definite_exact
 from .norms import BRL_CONSTRAINTS, brl_certificate
 
 __all__ = ["balanced_change_of_variables", "closed_loop_lyapunov", "exact_brl_certificate",
