@@ -3,7 +3,8 @@
 Times, on one plant and in one run,
 
 * ``lmi.synthesis.hinf_synthesis`` (this repository: elimination LMI for γ*, change-of-
-  variables LMI for the controller, cvxpy + Clarabel), cold (problem construction
+  variables LMI for the controller — plain, or in balanced coordinates of the elimination
+  solution when the plain one fails —, cvxpy + Clarabel), cold (problem construction
   included) and warm (compiled problems reused), and the amortised cost per solve of the
   bisection on the weight parameter ρ (``maximize_parameter``);
 * python-control's ``hinfsyn`` (slycot ``sb10ad``, Riccati γ-iteration);
@@ -13,7 +14,9 @@ and verifies every controller the same way: closed-loop eigenvalues and the H∞
 ``lft_lower(P, K)`` by the Hamiltonian routine.  The optimal γ from the Riccati existence
 test (``lmi.riccati``) is printed as the reference.
 
-Peers (dkpy, slycot) are in the ``bench`` extra.  Run: ``python experiments/bench_lmi.py``.
+Peers (dkpy, slycot) are in the ``bench`` extra.  Run: ``python experiments/bench_lmi.py``
+(ε = w2 = 1e-2) and ``python experiments/bench_lmi.py --eps 1e-4 --w2 1e-4`` (the design
+defaults).
 References: Gahinet & Apkarian (1994); Scherer, Gahinet & Chilali (1997); Doyle, Glover,
 Khargonekar & Francis (1989).
 """
@@ -100,7 +103,8 @@ def compare(gp, repeats):
     st, gcl = verify(P, res.controller)
     rows.append({"method": "lmi (this library), cold", "time_s": t_med, "gamma": res.gamma_lmi,
                  "gamma_opt": res.gamma_opt, "verified_norm": gcl, "stable": st,
-                 "status": res.status, "order": res.controller.nstates})
+                 "status": f"{res.status} ({res.info.get('route')} route)",
+                 "order": res.controller.nstates})
     # warm: compiled problems reused (as in a bisection)
     ws = HinfWorkspace()
     hinf_synthesis(gp, workspace=ws)
@@ -108,7 +112,8 @@ def compare(gp, repeats):
     st, gcl = verify(P, res.controller)
     rows.append({"method": "lmi (this library), warm", "time_s": t_med, "gamma": res.gamma_lmi,
                  "gamma_opt": res.gamma_opt, "verified_norm": gcl, "stable": st,
-                 "status": res.status, "order": res.controller.nstates})
+                 "status": f"{res.status} ({res.info.get('route')} route)",
+                 "order": res.controller.nstates})
     gamma_target = res.gamma_lmi
 
     # python-control hinfsyn (slycot sb10ad, Riccati)
