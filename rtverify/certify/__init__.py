@@ -22,8 +22,8 @@ certify_loop, LoopCertificate
     rate-bounded Lyapunov LMI (lmi.box_parameter_stability, exact re-check).
 frozen_box_certificate, triangle_margin_certificate
     Exact frozen certificates on the kappa continuum (edge theorem).
-as_force_controller, load_controller_file
-    Bring your own controller (python-control objects, JSON files).
+load_controller_file
+    Bring your own controller: a JSON file {"A","B","C","D"} (validated).
 robust_stability_lmi, LmiStability, lmi_library_crosscheck
     Parameter-dependent Lyapunov certificate over a τ_m interval and all configurations.
 floquet_multipliers, FloquetResult, reference_orbit
@@ -50,7 +50,7 @@ from rtverify.certify._margin import (LagIntervalCertificate, LagMargin, control
 from rtverify.certify._lmi import LmiStability, lmi_library_crosscheck, robust_stability_lmi
 from rtverify.certify._edge import FrozenBoxCertificate, frozen_box_certificate, triangle_margin_certificate
 from rtverify.certify._decide import DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop
-from rtverify.certify._coerce import as_force_controller, load_controller_file
+from rtverify.certify._coerce import load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
 from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
                                    certify_margin, make_controller, omega0_limit_analytic,
@@ -60,8 +60,7 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD
 
 __all__ = [
     "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "frozen_box_certificate",
-    "FrozenBoxCertificate", "triangle_margin_certificate", "as_force_controller",
-    "load_controller_file",
+    "FrozenBoxCertificate", "triangle_margin_certificate", "load_controller_file",
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",

@@ -1,4 +1,8 @@
-"""Bring your own controller: coercion of python-control objects and JSON files to ForceController."""
+"""Bring your own controller: a SISO force controller from a JSON file (validated, one-line errors).
+
+Python objects (python-control StateSpace/TransferFunction, (A, B, C, D)) are coerced by
+:func:`rtverify.controller.as_force_controller`.
+"""
 
 from __future__ import annotations
 
@@ -7,9 +11,9 @@ import math
 
 import numpy as np
 
-from rtverify.closedloop import ForceController
+from rtverify.controller import ForceController
 
-__all__ = ["as_force_controller", "load_controller_file"]
+__all__ = ["load_controller_file"]
 
 
 def _matrix(name, value, shape=None):
@@ -45,51 +49,6 @@ def _from_abcd(A, B, C, D, name):
         raise ValueError(f"`B` must be ({n}, 1) and `C` (1, {n}) for a {n}-state `A`, got "
                          f"{B.shape} and {C.shape}")
     return ForceController(A, B.ravel(), C.ravel(), float(D[0, 0]), 0.0, name)
-
-
-def as_force_controller(obj, name: str = "controller") -> ForceController:
-    """A ForceController from a python-control StateSpace/TransferFunction or (A, B, C, D).
-
-    Parameters
-    ----------
-    obj : ForceController, control.StateSpace, control.TransferFunction or tuple
-        SISO, proper, continuous time; input e_F (N), output v.
-    name : str
-
-    Returns
-    -------
-    ForceController
-
-    Raises
-    ------
-    TypeError
-        For an unsupported type.
-    ValueError
-        For MIMO, improper, discrete-time or non-finite systems.
-    """
-    if isinstance(obj, ForceController):
-        return obj
-    if isinstance(obj, (tuple, list)) and len(obj) == 4:
-        return _from_abcd(*obj, name)
-    try:
-        import control as ct
-    except ImportError:  # pragma: no cover - control is a core dependency
-        ct = None
-    if ct is not None and isinstance(obj, ct.TransferFunction):
-        if obj.ninputs != 1 or obj.noutputs != 1:
-            raise ValueError(f"the force controller must be SISO, got {obj.noutputs}x{obj.ninputs}")
-        num, den = obj.num[0][0], obj.den[0][0]
-        if len(np.trim_zeros(np.atleast_1d(num), "f")) > len(np.trim_zeros(np.atleast_1d(den), "f")):
-            raise ValueError("the force controller must be proper (deg num <= deg den)")
-        obj = ct.ss(obj)
-    if ct is not None and isinstance(obj, ct.StateSpace):
-        if obj.dt not in (0, None):
-            raise ValueError(f"the force controller must be continuous-time, got dt = {obj.dt}")
-        if obj.ninputs != 1 or obj.noutputs != 1:
-            raise ValueError(f"the force controller must be SISO, got {obj.noutputs}x{obj.ninputs}")
-        return _from_abcd(obj.A, obj.B, obj.C, obj.D, name)
-    raise TypeError("controller must be a ForceController, a python-control StateSpace or "
-                    f"TransferFunction, or (A, B, C, D); got {type(obj).__name__}")
 
 
 def load_controller_file(path) -> ForceController:

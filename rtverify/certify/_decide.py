@@ -33,7 +33,7 @@ from rtverify.certify._edge import frozen_box_certificate
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
 from rtverify.certify._lmi import _transformed
 from rtverify.certify._margin import margin_over_kappa
-from rtverify.closedloop import ForceController
+from rtverify.controller import as_force_controller
 
 __all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S"]
 
@@ -172,9 +172,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     LoopCertificate
     """
     t0 = time.perf_counter()
-    if not isinstance(controller, ForceController):
-        from rtverify.certify._coerce import as_force_controller
-        controller = as_force_controller(controller)
+    controller = as_force_controller(controller)
     try:
         lo, hi = (float(x) for x in tau_m_range_s)
     except (TypeError, ValueError):

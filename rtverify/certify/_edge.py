@@ -35,9 +35,10 @@ from fractions import Fraction
 
 import numpy as np
 
-from rtverify.certify._margin import (_exact_polys, _loop_affine, _max_re, _rat,
-                                      routh_unstable_count)
-from rtverify.closedloop import ForceController
+from lmi.exact import routh_unstable_count
+from lmi.exact import to_sympy_rational as _rat
+from rtverify.certify._margin import _exact_polys, _loop_affine, _max_re
+from rtverify.controller import ForceController
 
 __all__ = ["FrozenBoxCertificate", "frozen_box_certificate", "segment_crossing_free",
            "triangle_margin_certificate"]
