@@ -22,7 +22,8 @@ from .norms import (NormResult, brl_certificate, h2_certificate, h2_norm, hinf_n
 from .plant import (GeneralizedPlant, PlantBlocks, lft_lower, mixsyn_plant, partition,
                     scale_frequency)
 from .riccati import RiccatiTest, hinf_riccati_test, riccati_optimal_gamma
-from .stability import (box_parameter_stability, lyapunov_stability,
+from .stability import (box_parameter_stability, box_parameter_stability_refined,
+                        lyapunov_stability,
                         parameter_dependent_stability, quadratic_stability)
 from .synthesis import (FeasibilityResult, H2SynthesisResult, HinfWorkspace,
                         ParameterSearchResult, SynthesisResult, h2_synthesis, hinf_feasible,
@@ -36,7 +37,7 @@ __all__ = [
     "scale_frequency",
     "RiccatiTest", "hinf_riccati_test", "riccati_optimal_gamma",
     "lyapunov_stability", "parameter_dependent_stability", "quadratic_stability",
-    "box_parameter_stability",
+    "box_parameter_stability", "box_parameter_stability_refined",
     "FeasibilityResult", "H2SynthesisResult", "HinfWorkspace", "ParameterSearchResult",
     "SynthesisResult", "h2_synthesis", "hinf_feasible", "hinf_synthesis", "maximize_parameter",
 ]

@@ -30,7 +30,7 @@ from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certif
 from ._solver import solve as _solve
 
 __all__ = ["lyapunov_stability", "quadratic_stability", "parameter_dependent_stability",
-           "box_parameter_stability"]
+           "box_parameter_stability", "box_parameter_stability_refined"]
 
 
 
@@ -323,7 +323,8 @@ def _box_poly(data, var, xp, sign):
     Q0, Q1, Q2 = var["P0"], var["P1"], var["P2"]
     sym = xp.sym
     a = [[None] * 3 for _ in range(3)]
-    a[0][0] = sym(A0.T @ Q0) + (sign * data["rate"]) * Q2
+    rate = data["rate"]
+    a[0][0] = sym(A0.T @ Q0) + (Q2 * rate if sign > 0 else Q2 * (-rate))
     a[1][0] = sym(A1.T @ Q0) + sym(A0.T @ Q1)
     a[0][1] = sym(A2.T @ Q0) + sym(A0.T @ Q2)
     a[2][0] = sym(A1.T @ Q1)
@@ -433,7 +434,9 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
     hk = kh - kl
     data = {"A0": (A0 + tl * A1 + kl * A2) * s, "A1": (th - tl) * A1 * s,
             "A2": hk * A2 * s,
-            "rate": 0.0 if (kappa_rate is None or hk == 0) else float(kappa_rate) * s / hk}
+            "rate": 0.0 if (kappa_rate is None or hk == 0) else
+            # rounded up (sound): a certificate for a larger rate holds for every smaller one
+            float(np.nextafter(float(kappa_rate) * s / hk * (1 + 1e-12), np.inf))}
     with_rate = data["rate"] > 0
     Q = [cp.Variable((n, n), symmetric=True) for _ in range(3)]
     var = dict(zip(("P0", "P1", "P2"), Q))
@@ -469,3 +472,149 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
                             data=data, variables=vals, constraints=_box_builders(with_rate),
                             value=0.0 if vals["P0"] is not None else None, margin=margin,
                             info=info)
+
+
+def _exact_box_data(E0, E1, E2, cert):
+    """The normalised data of ``cert`` recomputed exactly from exact matrices E0, E1, E2."""
+    from fractions import Fraction
+
+    sc = Fraction(cert.info["time_scale"])
+    tl, th = (Fraction(x) for x in cert.info["theta_interval"])
+    kl, kh = (Fraction(x) for x in cert.info["kappa_interval"])
+    return {"A0": (E0 + E1 * tl + E2 * kl) * sc, "A1": E1 * ((th - tl) * sc),
+            "A2": E2 * ((kh - kl) * sc), "rate": float(cert.data["rate"])}
+
+
+def _exact_similar(mats, M):
+    """M A M⁻¹ for each A, exactly (object arrays of Fractions), and M, M⁻¹."""
+    from .exact import fraction_array, rational_inverse
+
+    Mf = np.asarray(M, dtype=object) if np.asarray(M).dtype == object else fraction_array(M)
+    Mi = rational_inverse(Mf)
+    if Mi is None:
+        raise ValueError("`transform` must be invertible")
+    Mi = np.array(Mi, dtype=object)
+    out = []
+    for A in mats:
+        Ae = A if A.dtype == object else fraction_array(A)
+        out.append(Mf.dot(Ae).dot(Mi))
+    return out, Mf, Mi
+
+
+def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, *,
+                                    kappa_rate: float | None = None, transform=None,
+                                    sdpa_options: dict | None = None) -> Certificate:
+    """:func:`box_parameter_stability` for multi-time-scale data, verified in exact arithmetic.
+
+    Loops whose modes span many decades (10⁻⁶ … 10⁶ rad/s) need Lyapunov matrices with
+    condition numbers of 10¹²–10¹⁴, beyond what a double-precision interior-point solver
+    resolves and beyond what a double-precision P can carry. The route:
+
+    1. the data (optionally after an exact similarity ``transform``) are tried with
+       Clarabel;
+    2. otherwise the SDP is solved by SDPA in multiprecision (``sdpa-multiprecision``, GMP;
+       only the *preconditioner* needs it) with a large bound on P, giving P̂;
+    3. the congruence y = R x with P̂_mid = RᵀR (R rounded to a rational matrix) is applied
+       *exactly* — M A M⁻¹ in rational arithmetic — so that P ≈ I solves the new problem,
+       which is solved again (Clarabel, then SDPA);
+    4. a candidate counts only if every strict LMI holds in exact rational arithmetic for the
+       exactly transformed data (``Certificate.verify(exact=True)``).
+
+    Parameters
+    ----------
+    A0, A1, A2, theta_interval, kappa_interval, kappa_rate
+        As :func:`box_parameter_stability`.
+    transform : array_like, optional
+        Invertible matrix T (floats, exact as rationals); the problem is posed for T A T⁻¹.
+    sdpa_options : dict, optional
+        Options for cvxpy's SDPA interface (default: 80-bit GMP precision); ``{}`` disables
+        step 2 when SDPA is not installed.
+
+    Returns
+    -------
+    Certificate
+        ``data`` hold the exact (object-array) normalised matrices of the similar system
+        M A M⁻¹; ``info["transform"]`` is M (exact), ``info["route"]`` says which step
+        certified, ``info["attempts"]`` lists every solve. Certified ⇒ the original system
+        A(θ, κ) is exponentially stable for every constant θ in the interval and every C¹
+        κ(t) in its interval with |κ̇| ≤ ``kappa_rate``.
+    """
+    import dataclasses
+
+    mats = [np.asarray(_check_square(X, nm), dtype=float) for X, nm in
+            ((A0, "A0"), (A1, "A1"), (A2, "A2"))]
+    n = mats[0].shape[0]
+    T = np.eye(n) if transform is None else np.asarray(transform, dtype=float)
+    if T.shape != (n, n) or not np.all(np.isfinite(T)):
+        raise ValueError(f"`transform` must be a finite ({n}, {n}) matrix")
+    exact, M, _ = _exact_similar(mats, T)
+    attempts = []
+
+    def attempt(ex, Mcur, label, opts, p_bound=1e8):
+        flo = [np.array(E, dtype=float) for E in ex]
+        c = box_parameter_stability(*flo, theta_interval, kappa_interval, kappa_rate=kappa_rate,
+                                    solver_options=opts, p_bound=p_bound)
+        rec = {"step": label, "status": c.status, "solver_status": str(c.solver_status),
+               "slack": c.info.get("slack"), "solve_s": c.info.get("solve_s")}
+        out = None
+        if c.variables.get("P0") is not None and (c.info.get("slack") or -1) > 0:
+            ce = dataclasses.replace(c, data=_exact_box_data(*ex, c))
+            try:
+                v = ce.verify(exact=True)
+            except ValueError as err:           # too large for the exact check
+                v, rec["exact_error"] = None, str(err)
+            rec["exact_verified"] = bool(v) if v is not None else None
+            if v:
+                info = dict(c.info, transform=Mcur, route=label, attempts=attempts,
+                            exact_verified=True)
+                out = dataclasses.replace(ce, status="certified", info=info,
+                                          message="certified: every strict LMI holds in exact "
+                                                  "arithmetic for the exactly similar system")
+        attempts.append(rec)
+        return c, out
+
+    c0, ok = attempt(exact, M, "clarabel", None)
+    if ok is not None:
+        return ok
+    sd = {"solver": "SDPA", "mpfPrecision": 80, "lambdaStar": 1e16, "print": "no",
+          "epsilonStar": 1e-6, "epsilonDash": 1e-6}
+    if sdpa_options is not None:
+        if not sdpa_options:
+            sd = None
+        else:
+            sd.update(sdpa_options)
+    if sd is not None:
+        try:
+            import sdpap  # noqa: F401 - availability probe (sdpa-multiprecision)
+        except ImportError:
+            attempts.append({"step": "sdpa_gmp", "status": "unavailable"})
+            sd = None
+    best = c0
+    if sd is not None:
+        ch, ok = attempt(exact, M, "sdpa_gmp", sd, p_bound=1e14)
+        if ok is not None:
+            return ok
+        Q = ch.variables
+        if Q.get("P0") is not None:
+            Pm = np.asarray(Q["P0"]) + 0.5 * np.asarray(Q["P1"]) + 0.5 * np.asarray(Q["P2"])
+            w, V = np.linalg.eigh(0.5 * (Pm + Pm.T))
+            if w[0] > 0:
+                R = np.diag(np.sqrt(w)) @ V.T               # P̂_mid = RᵀR, y = R x
+                ex2, MR, _ = _exact_similar(exact, R)
+                M2 = MR.dot(M)
+                c1, ok = attempt(ex2, M2, "congruence+clarabel", None)
+                if ok is not None:
+                    return ok
+                sd2 = dict(sd, lambdaStar=1e10)
+                c2, ok = attempt(ex2, M2, "congruence+sdpa_gmp", sd2)
+                if ok is not None:
+                    return ok
+                best = c2 if c2.variables.get("P0") is not None else best
+    status = best.status if best.status != "certified" else "not_certified"
+    return dataclasses.replace(best, status=status,
+                               info=dict(best.info, attempts=attempts, route=None,
+                                         exact_verified=False),
+                               message="not certified: " + "; ".join(
+                                   f"{a['step']}={a['status']}" +
+                                   (f" (slack {a['slack']:.3g})" if a.get("slack") is not None
+                                    else "") for a in attempts))

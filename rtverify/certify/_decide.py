@@ -31,7 +31,7 @@ import scipy.linalg as sla
 
 from rtverify.certify._edge import frozen_box_certificate
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
-from rtverify.certify._lmi import _transformed
+from rtverify.certify._linear import normal_axis_affine
 from rtverify.certify._margin import margin_over_kappa
 from rtverify.controller import as_force_controller
 
@@ -100,50 +100,49 @@ class LoopCertificate:
 
 
 def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
-    """A00, A1, A2 (A = A00 + θ A1 + κ A2) in the static-response-removed, balanced coordinates."""
+    """The model A(θ, κ) = A00 + θ A1 + κ A2 and a preconditioning similarity M.
+
+    A00, A1 come from ``normal_axis_affine`` at κ = 0 (the float data of the realisation
+    that is simulated), A2 = ∂A/∂κ = −e₃e₂ᵀ exactly. M = D⁻¹ T_z: the change of controller
+    state z' = z − z_ss(e) that removes the static response (``_lmi._transformed``) and a
+    power-of-two balancing D of the centre vertex. The Lyapunov route applies M exactly.
+    """
+    A00, A1 = normal_axis_affine(controller, 0.0, stiffness_N_per_m=Ke)
+    A2 = np.zeros_like(A00)
+    A2[2, 1] = -1.0
+    n = controller.order
+    Tz = np.eye(3 + n)
+    if n and np.linalg.cond(controller.A) < 1e12:
+        Tz[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
     k0, k1 = kappa_interval
-    A0a, A1, A0b = _transformed(controller, k0, k1, Ke)
-    A2 = (A0b - A0a) / (k1 - k0) if k1 > k0 else np.zeros_like(A1)
-    A00 = A0a - k0 * A2
-    mid = A00 + theta_mid * A1 + 0.5 * (k0 + k1) * A2
+    mid = Tz @ (A00 + theta_mid * A1 + 0.5 * (k0 + k1) * A2) @ np.linalg.inv(Tz)
     _, (d, _) = sla.matrix_balance(mid, permute=False, separate=True)
-    D, Di = np.diag(d), np.diag(1.0 / d)          # powers of two: exact
-    return Di @ A00 @ D, Di @ A1 @ D, Di @ A2 @ D
+    return A00, A1, A2, np.diag(1.0 / d) @ Tz
 
 
 def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
-    from lmi import box_parameter_stability
+    from lmi import box_parameter_stability_refined
 
-    th = (1.0 / tau_range[1], 1.0 / tau_range[0])
+    # θ = 1/τ_m, rounded outwards so that the certified interval contains the asked one
+    th = (float(np.nextafter(1.0 / tau_range[1], 0.0)), float(np.nextafter(1.0 / tau_range[0],
+                                                                             np.inf)))
     t0 = time.perf_counter()
-    A00, A1, A2 = _lyapunov_data(controller, kappa_interval, 0.5 * (th[0] + th[1]), Ke)
-    attempts = []
-    solvers = [("clarabel", None)]
-    if use_sdpa:
-        try:
-            import sdpap  # noqa: F401 - availability probe for the GMP backend
-            solvers.append(("sdpa_gmp", dict(_SDPA_OPTIONS)))
-        except ImportError:
-            attempts.append({"solver": "sdpa_gmp", "status": "unavailable"})
-    for name, opts in solvers:
-        cert = box_parameter_stability(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
-                                       solver_options=opts)
-        exact = None
-        if cert.status == "certified":
-            exact = bool(cert.verify(exact=True))
-        attempts.append({"solver": name, "status": cert.status,
-                         "solver_status": str(cert.solver_status),
-                         "slack": cert.info.get("slack"), "exact_verified": exact})
-        if cert.status == "certified" and exact:
-            return {"status": "certified", "solver": name, "attempts": attempts,
-                    "proves": "time-varying kappa with |dkappa/dt| <= rate, every constant "
-                              "tau_m in the range (parameter-dependent Lyapunov function, "
-                              "exact re-check of the stored matrices)",
-                    "wall_s": time.perf_counter() - t0}
-    slacks = [a["slack"] for a in attempts if a.get("slack") is not None]
-    return {"status": "not_certified", "attempts": attempts,
-            "best_slack": max(slacks) if slacks else None,
-            "wall_s": time.perf_counter() - t0}
+    A00, A1, A2, M = _lyapunov_data(controller, kappa_interval, 0.5 * (th[0] + th[1]), Ke)
+    cert = box_parameter_stability_refined(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
+                                           transform=M,
+                                           sdpa_options=None if use_sdpa else {})
+    attempts = [{k: v for k, v in a.items()} for a in cert.info.get("attempts", [])]
+    out = {"status": "certified" if cert.status == "certified" else "not_certified",
+           "route": cert.info.get("route"), "attempts": attempts,
+           "wall_s": time.perf_counter() - t0}
+    if cert.status == "certified":
+        out["proves"] = ("time-varying kappa with |dkappa/dt| <= rate, every constant tau_m "
+                         "in the range: parameter-dependent Lyapunov function of an exactly "
+                         "similar system, every strict LMI checked in exact arithmetic")
+    else:
+        slacks = [a["slack"] for a in attempts if a.get("slack") is not None]
+        out["best_slack"] = max(slacks) if slacks else None
+    return out
 
 
 def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RANGE_S, *,
