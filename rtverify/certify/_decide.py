@@ -13,8 +13,9 @@ Routes (each reports its own status; the decision combines them):
     Clarabel and, if that does not certify, by SDPA in multiprecision (GMP) when installed;
     a certificate counts only after ``Certificate.verify(exact=True)``.
 
-Decision: ``unstable`` if the frozen route has an exact witness; ``certified`` if both the
-frozen route and the rate-bounded Lyapunov route prove stability; otherwise
+Decision: ``unstable`` if the frozen route has an exact witness; ``certified`` if the
+rate-bounded Lyapunov route proves stability (it covers constant configurations too; the
+frozen route is then a second, independent exact check of the frozen part); otherwise
 ``not_certified`` with the measured reason (e.g. frozen-stable on the whole box, the
 Lyapunov LMI's best strictness negative). A solver failure is never the final answer: it
 is reported inside the route, and the decision says what was and was not proved.
@@ -148,7 +149,7 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
 def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RANGE_S, *,
                  kappa_interval_1_s2: tuple[float, float] | None = None,
                  kappa_rate_1_s3: float | None = None, stiffness_N_per_m: float = 1.0e6,
-                 use_sdpa: bool = True) -> LoopCertificate:
+                 use_sdpa: bool = True, lyapunov: bool = True) -> LoopCertificate:
     """Decide robust stability of a force controller's loop over τ_m and all configurations.
 
     Parameters
@@ -165,6 +166,9 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
         K_e (N/m).
     use_sdpa : bool
         Try SDPA-GMP (``sdpa-multiprecision``) when Clarabel does not certify.
+    lyapunov : bool
+        Run the rate-bounded Lyapunov route (False: frozen route only; the answer is then
+        at best ``not_certified``, since time variation is not covered).
 
     Returns
     -------
@@ -195,9 +199,17 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     if frozen.status == "unstable":
         return LoopCertificate("unstable", routes=routes, witness=frozen.witness,
                                reason=frozen.reason, wall_s=time.perf_counter() - t0, **common)
+    if not lyapunov:
+        routes["lmi_rate"] = {"status": "not_run"}
+        return LoopCertificate("not_certified", routes=routes,
+                               reason="frozen route: " + (frozen.status if frozen.certified
+                                                          else frozen.reason)
+                               + "; rate-bounded Lyapunov route not run",
+                               wall_s=time.perf_counter() - t0, **common)
     lmi_r = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa)
     routes["lmi_rate"] = lmi_r
-    if frozen.certified and lmi_r["status"] == "certified":
+    if lmi_r["status"] == "certified":
+        # the rate-bounded certificate covers constant κ too, so it alone proves stability
         return LoopCertificate("certified", routes=routes, wall_s=time.perf_counter() - t0,
                                **common)
     if frozen.certified:

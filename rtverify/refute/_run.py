@@ -222,38 +222,40 @@ def _edge_members(cand, disturbance, cache, salt, kappa, tau_hi) -> list[Member]
 
 
 # ============================================================================ certificates
-def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
-             lmi: bool = True) -> dict:
-    from rtverify.certify import (interval_certificate_over_kappa, margin_over_kappa,
-                                  robust_stability_lmi)
+def _certify_key(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, salt, lmi) -> str:
+    return _key("cert", {"ctrl": controller_key(c), "kappa": [_f(k) for k in kappa],
+                         "rate": _f(rate), "tau": [_f(tau_lo), _f(tau_hi)], "Ke": _f(Ke),
+                         "lmi": lmi}, salt)
 
-    key = _key("cert", {"ctrl": controller_key(c), "kappa": [_f(k) for k in kappa],
-                        "rate": _f(rate), "tau": [_f(tau_lo), _f(tau_hi)], "Ke": _f(Ke),
-                        "lmi": lmi}, salt)
-    row = cache.get(key)
-    if row is not None:
-        return row
+
+def _certify_row(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, lmi: bool = True) -> dict:
+    """The decided robust-stability answer (``certify_loop``) as a flat table row.
+
+    ``analytic_*``: the exact frozen route on the whole (τ_m, κ') box (edge theorem);
+    ``lmi_*``: the rate-bounded Lyapunov route (exactly verified); ``robust_*``: the decision.
+    """
+    from rtverify.certify import certify_loop
+
     t0 = time.perf_counter()
     try:
-        m, _, _ = margin_over_kappa(c, kappa, certify=True)
-        tau_max, margin_status = float(m.tau_max_s), m.status
-    except Exception as exc:  # noqa: BLE001
-        tau_max, margin_status = 0.0, f"error: {type(exc).__name__}: {exc}"
-    try:                                   # the criterion: exact proof on [τ_lo, τ_hi]
-        iv = interval_certificate_over_kappa(c, kappa, (tau_lo, tau_hi))
-        an_status, an_reason = iv["status"], iv["reason"]
-    except Exception as exc:  # noqa: BLE001
-        an_status, an_reason = f"error: {type(exc).__name__}", str(exc)
-    analytic_ok = an_status == "certified"
-    lmi_status, lmi_ok = "not_run", False
-    if lmi and analytic_ok:
-        try:
-            r = robust_stability_lmi(c, (tau_lo, tau_hi), kappa, kappa_rate_1_s3=rate,
-                                     stiffness_N_per_m=Ke)
-            lmi_ok = bool(r.certified and r.verify(c, stiffness_N_per_m=Ke))
-            lmi_status = r.status if (lmi_ok or not r.certified) else "verify_failed"
-        except Exception as exc:  # noqa: BLE001
-            lmi_status = f"error: {type(exc).__name__}"
+        r = certify_loop(c, (tau_lo, tau_hi), kappa_interval_1_s2=tuple(kappa),
+                         kappa_rate_1_s3=rate, stiffness_N_per_m=Ke, lyapunov=lmi)
+        fr, ly = r.routes["frozen_edge"], r.routes.get("lmi_rate", {"status": "not_run"})
+        row = {"tau_max_s": float(r.tau_max_s) if math.isfinite(r.tau_max_s) else 0.0,
+               "margin_status": r.tau_max_status, "analytic_status": fr["status"],
+               "analytic_ok": fr["status"] == "certified", "analytic_reason": fr["reason"],
+               "lmi_status": ly["status"], "lmi_ok": ly["status"] == "certified",
+               "lmi_route": ly.get("route") or "", "robust_status": r.status,
+               "robust_reason": r.reason,
+               "witness_tau_m_s": (r.witness or {}).get("tau_m_s", math.nan),
+               "witness_kappa_1_s2": (r.witness or {}).get("kappa_1_s2", math.nan)}
+    except Exception as exc:  # noqa: BLE001 - recorded in the row, never silent
+        row = {"tau_max_s": 0.0, "margin_status": "error", "analytic_status": "error",
+               "analytic_ok": False, "analytic_reason": f"{type(exc).__name__}: {exc}",
+               "lmi_status": "error", "lmi_ok": False, "lmi_route": "",
+               "robust_status": "not_certified",
+               "robust_reason": f"error: {type(exc).__name__}: {exc}",
+               "witness_tau_m_s": math.nan, "witness_kappa_1_s2": math.nan}
     try:
         bw = closed_loop_bandwidth(c)
     except Exception:  # noqa: BLE001
@@ -264,12 +266,23 @@ def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
                       for t in np.linspace(tau_lo, tau_hi, 9) for k in np.linspace(*kappa, 5))
     except Exception:  # noqa: BLE001
         eig_max = math.nan
-    row = {"tau_max_s": tau_max, "analytic_status": an_status, "analytic_ok": analytic_ok,
-           "analytic_reason": an_reason, "margin_status": margin_status,
-           "lmi_status": lmi_status, "lmi_ok": lmi_ok, "bandwidth_rad_s": bw,
-           "eig_sweep_max_re_1_s": eig_max,
-           "cert_s": time.perf_counter() - t0}
-    cache.put(key, row)
+    row.update(bandwidth_rad_s=bw, eig_sweep_max_re_1_s=eig_max,
+               cert_s=time.perf_counter() - t0)
+    return row
+
+
+def _certify_worker(item, kappa, rate, tau_lo, tau_hi, Ke, lmi):
+    """Worker: certificate rows for a list of controller rows."""
+    return [_certify_row(_fc_from_row(cr), kappa, rate, tau_lo, tau_hi, Ke, lmi) for cr in item]
+
+
+def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
+             lmi: bool = True) -> dict:
+    key = _certify_key(c, kappa, rate, tau_lo, tau_hi, Ke, salt, lmi)
+    row = cache.get(key)
+    if row is None:
+        row = _certify_row(c, kappa, rate, tau_lo, tau_hi, Ke, lmi)
+        cache.put(key, row)
     return row
 
 
@@ -442,13 +455,30 @@ def _stage_designs(S: _Setup, dist) -> list[Member]:
 
 def _stage_certificates(S: _Setup, members: list[Member], lmi: bool) -> dict:
     """The analytic and LMI certificates of every designed member, by member id."""
-    certs = {}
-    bar = _bar(len(members), "certificates", S.progress)
+    from rtverify.study._executors import map_unordered
+
+    certs, todo = {}, []
     for m in members:
-        if m.controller is not None:
-            certs[m.member_id] = _certify(m.controller, S.kappa, S.rate, S.tau_lo, S.tau_hi, S.Ke,
-                                          S.store, S.salt, lmi=lmi)
+        if m.controller is None:
+            continue
+        key = _certify_key(m.controller, S.kappa, S.rate, S.tau_lo, S.tau_hi, S.Ke, S.salt, lmi)
+        row = S.store.get(key)
+        if row is not None:
+            certs[m.member_id] = row
+        else:
+            todo.append((m.member_id, key, m.controller))
+    bar = _bar(len(members), "certificates", S.progress)
+    bar.update(len(members) - len(todo))
+    # one member per task: the multi-time-scale members take tens of seconds each
+    items = [[_fc_to_row(c)] for _, _, c in todo]
+    for idx, rows in map_unordered(_certify_worker, items,
+                                   args=(tuple(S.kappa), S.rate, S.tau_lo, S.tau_hi, S.Ke, lmi),
+                                   jobs=S.jobs):
+        mid, key, _ = todo[idx]
+        S.store.put(key, rows[0])
+        certs[mid] = rows[0]
         bar.update(1)
+        S.store.flush()
     bar.close()
     S.store.flush()
     return certs

@@ -86,3 +86,23 @@ def test_cli_controller_file_bad(tmp_path, content, word):
 def test_cli_controller_file_missing(tmp_path):
     r = _run("certify", "--controller-file", str(tmp_path / "nope.json"))
     assert r.returncode == 2 and "cannot read" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind, omega0, expected", [
+    ("pd", 200.0, "certified"), ("pd", 800.0, "unstable"),
+    ("hinf", 400.0, "certified"), ("hinf", 800.0, "unstable"),
+    ("h2", 400.0, "unstable"),
+])
+def test_paper_designs_decided(kind, omega0, expected):
+    """The paper's designs at omega0 = 200/400/800: the decision agrees with the exact lag
+    margin (tau_max vs the upper end 1/200 s), and a witness lies beyond that margin."""
+    c = certify_loop(make_controller(kind, omega0))
+    assert c.status == expected, c.reason
+    assert c.tau_max_status == "certified"
+    if expected == "unstable":
+        assert c.tau_max_s < 1 / 200
+        assert c.witness["tau_m_s"] > c.tau_max_s and c.witness["rhp_roots"] > 0
+    else:
+        assert c.tau_max_s > 1 / 200
+        assert c.routes["lmi_rate"]["status"] == "certified"
