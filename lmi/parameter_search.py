@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Callable, Mapping
 
 import numpy as np
 
+from .bisection import bisect_boundary
 from ._synthesis_common import ParameterSearchResult, _check_gamma, _check_solver_options
 from .certificate import DEFAULT_MARGIN
 from .hinf import HinfWorkspace, _elimination_gamma, _prepare, hinf_synthesis
@@ -105,15 +105,9 @@ def maximize_parameter(make_plant: Callable[[float], GeneralizedPlant], lo: floa
     if feasible(hi):
         lo_f = hi
     else:
-        lo_f, upper = lo, hi
-        it = 0
-        while upper / lo_f > 1 + rtol and it < max_iter:
-            mid = math.sqrt(lo_f * upper)
-            if feasible(mid):
-                lo_f = mid
-            else:
-                upper = mid
-            it += 1
+        br = bisect_boundary(feasible, lo, hi, rtol=rtol, max_iter=max_iter, geometric=True,
+                             ratio_stop=True)
+        lo_f, upper = br.lo, br.hi
     syn = None
     for j in range(1, max_final_steps + 1):
         rho_f = lo_f / (1 + final_backoff) ** j
