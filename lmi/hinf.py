@@ -624,11 +624,10 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
         raise ValueError(f"`reconstruction` must be one of {RECONSTRUCTIONS}, "
                          f"got {reconstruction!r}")
     gamma_opt = None
-    normalisers = None
-    RS = None
+    lazy = {"normalisers": None, "RS": None, "ready": False}
     if gamma is None:
-        st1, g1, t1, normalisers = _elimination_gamma(pp, ws, solver_options,
-                                                      return_normalisers=True)
+        st1, g1, t1, lazy["normalisers"] = _elimination_gamma(pp, ws, solver_options,
+                                                              return_normalisers=True)
         info.update(stage1_status=st1, stage1_s=t1)
         if g1 is None or st1 not in ("optimal", "optimal_inaccurate"):
             st = "infeasible" if st1 in ("infeasible", "infeasible_inaccurate") else \
@@ -638,35 +637,47 @@ def hinf_synthesis(P, nmeas: int | None = None, ncon: int | None = None, *,
                                    message=f"γ minimisation: solver status {st1!r}",
                                    info=types.MappingProxyType(info))
         gamma_opt = g1
-        if reconstruction != "plain":
+        info["gamma_opt_elimination"] = g1
+
+    def prepare_balanced():
+        """Once, before the first balanced attempt: the elimination normalisers (γ given)
+        and, with γ minimised, γ* refined in balanced coordinates."""
+        nonlocal gamma_opt
+        if lazy["ready"]:
+            return
+        lazy["ready"] = True
+        if lazy["normalisers"] is None:
+            st1, g1, t1, lazy["normalisers"] = _elimination_gamma(pp, ws, solver_options,
+                                                                  return_normalisers=True)
+            info.update(stage1_status=st1, stage1_s=t1, gamma_opt_elimination=g1)
+        if gamma is None:
             # the elimination γ* can be conservative on badly scaled realisations; minimise
             # γ once more in balanced coordinates of its (centred) solution
-            g2, rlog, RS = refine_gamma(pp, ws, g1, _scaling.pow2(g1), solver_options,
-                                        normalisers)
-            info.update(gamma_opt_elimination=g1, refine_log=tuple(rlog))
+            g1 = info["gamma_opt_elimination"]
+            g2, rlog, lazy["RS"] = refine_gamma(pp, ws, g1, _scaling.pow2(g1), solver_options,
+                                                lazy["normalisers"])
+            info["refine_log"] = tuple(rlog)
             gamma_opt = min(g1, g2)
-        attempts = [(1 + backoff * 2 ** k) * gamma_opt for k in range(max_backoff_steps + 1)]
-    else:
-        attempts = [gamma]
+
     routes = {"auto": ("plain", "balanced"), "plain": ("plain",),
               "balanced": ("balanced",)}[reconstruction]
-    if "balanced" in routes and normalisers is None:
-        st1, g1, t1, normalisers = _elimination_gamma(pp, ws, solver_options,
-                                                      return_normalisers=True)
-        info.update(stage1_status=st1, stage1_s=t1, gamma_opt_elimination=g1)
     res = None
     tried = []
-    for k, gamma_b in enumerate(attempts):
+    for k in range(max_backoff_steps + 1 if gamma is None else 1):
         slack = (0.5 * backoff * 2 ** k) if gamma is None else certificate_slack
         for route in routes:
+            if route == "balanced":
+                prepare_balanced()
+            gamma_b = gamma if gamma is not None else (1 + backoff * 2 ** k) * gamma_opt
             res = _finish_hinf(ws, pp, gamma_b, gamma_opt, solver_options, margin,
                                dict(info, attempts=tuple(tried)), t0, slack=slack, route=route,
-                               normalisers=normalisers, RS=RS,
+                               normalisers=lazy["normalisers"], RS=lazy["RS"],
                                gamma_low=(gamma_opt if gamma_opt is not None
                                           else info.get("gamma_opt_elimination")))
             tried.append({"gamma": gamma_b, "route": route, "status": res.status})
             if res.status == "certified":
                 return res
+    return res
     return res
 
 
