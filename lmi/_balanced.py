@@ -20,11 +20,15 @@ elimination lemma), so coordinates in which that pair is well conditioned exist:
 5. reconstruct the controller there; it is an input-output object, so it serves the plant in
    its original coordinates unchanged.
 
+On badly scaled realisations the elimination γ* itself can be high; :func:`refine_gamma`
+minimises γ with the change-of-variables LMIs in balanced coordinates of its centred solution.
+
 The closed loop with the delivered controller is then certified on the original (exactly
-scaled) data: ``P̃`` from the perturbed bounded-real Riccati equation of the closed loop in the
-coordinates ``x̃ = W x``, ``W = diag(T⁻¹, I)``, and ``P = Wᵀ P̃ W`` formed and checked in exact
-rational arithmetic (:func:`exact_brl_certificate`), so rounding in ``T`` cannot make the
-certificate wrong, only fail.
+scaled) data: in the coordinates ``x̂ = W x``, ``W = Lᵀ diag(T⁻¹, I)`` with ``P_cl = L Lᵀ`` the
+LMIs' closed-loop Lyapunov matrix (:func:`closed_loop_lyapunov`), ``P̂`` comes from the perturbed
+bounded-real Riccati equation or the bounded-real SDP, and ``P = Wᵀ P̂ W`` is formed and proved
+in exact rational arithmetic (:func:`exact_brl_certificate`), so rounding in ``W`` cannot make
+the certificate wrong, only fail.
 """
 
 from __future__ import annotations
@@ -36,10 +40,10 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from . import _scaling
 from ._solver import solve as _solve
 from ._synthesis_common import SDP_STRICTNESS
-from .certificate import Certificate, Verification, exact_xp, _apply_pow2, _pow2_scaling, _readonly
+from .certificate import (Certificate, Verification, exact_xp, _apply_pow2, _pow2_scaling,
+                          _readonly)
 from .exact import is_positive_definite_exact
 from .norms import BRL_CONSTRAINTS, brl_certificate
 
