@@ -749,9 +749,9 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
         if is_hurwitz(CLa.A):
             cl_cert = brl_certificate(CLa, gamma_b, margin=margin)
             if not cl_cert.certified and W_cert is not None:
-                # ill-conditioned closed-loop P: take it in the balanced plant coordinates
-                # (from the synthesis LMIs, else from the Riccati equation there) and prove
-                # it exactly on these data
+                # ill-conditioned closed-loop P: build it in coordinates where the LMIs'
+                # closed-loop Lyapunov matrix is I (Riccati equation, else the BRL SDP, there)
+                # and prove P = WᵀP̂W exactly on these data (strict, margin 0)
                 c2 = exact_brl_certificate(CLa, gamma_b, _lyapunov_coordinates(
                     scipy.linalg.block_diag(W_cert, np.eye(Ab.shape[0])), P_lmi))
                 cl_cert = c2 if c2.certified else cl_cert
