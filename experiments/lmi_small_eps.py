@@ -70,7 +70,15 @@ def row(name, gp, g_ric, backoff):
         CL = lft_lower(gp.P, res.controller, 1, 1)
         g_cl = hinf_norm_hamiltonian(CL).value if res.closed_loop_stable else None
     exact = bool(res.certificate.verify(exact=True, margin=0.0)) if res.certificate else False
-    return {"plant": name, "gamma_riccati": g_ric, "gamma_opt_lmi": res.gamma_opt,
+    bal = res.info.get("balanced") or {}
+    sig = bal.get("sigma") or [math.nan]
+    cert_info = res.certificate.info if res.certificate is not None else {}
+    W = cert_info.get("W")
+    return {"sigma_min": min(sig), "sigma_max": max(sig), "cond_T": bal.get("cond_T"),
+            "cov_margin": bal.get("cov_margin"),
+            "cond_W": None if W is None else float(np.linalg.cond(W)),
+            "certificate_source": cert_info.get("source"),
+            "plant": name, "gamma_riccati": g_ric, "gamma_opt_lmi": res.gamma_opt,
             "gamma_certified": res.gamma_lmi, "gamma_closed_loop": g_cl,
             "certified_over_riccati": (res.gamma_lmi / g_ric - 1) if res.gamma_lmi else None,
             "closed_loop_over_riccati": (g_cl / g_ric - 1) if g_cl else None,
@@ -141,6 +149,15 @@ def main(argv=None):
               f"{f(x['certified_over_riccati'], '%8.1e')} {f(x['closed_loop_over_riccati'], '%8.1e')} "
               f"{x['status']:>10s} {str(x['exact_recheck']):>5s} {str(x['route']):>8s} "
               f"{x['wall_s']:5.2f}s")
+    print("\nbalanced coordinates: sigma range, cond T, change-of-variables margin, cond W of the "
+          "certificate coordinates, source of P")
+    for x in rows:
+        def g(v):
+            return "-" if v is None else f"{v:.3g}"
+        print(f"{x['eps_rel']:7.0e} {x['rho_over_rho_star']:8.2f} {x['plant']:>7s} "
+              f"sigma {g(x['sigma_min'])}..{g(x['sigma_max'])}  cond T {g(x['cond_T'])}  "
+              f"margin {g(x['cov_margin'])}  cond W {g(x['cond_W'])}  "
+              f"P from {x['certificate_source']}")
     if designs:
         print("\ndesign_hinf by both routes (design defaults eps_rel = w2_rel = 1e-4)")
         for d in designs:
