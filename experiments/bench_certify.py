@@ -1,7 +1,8 @@
-"""Benchmark of the certification routes (issue 5: analytic margin in ms, LMI certificate in
-seconds, whole stability table under a minute on 2 cores).
+"""Benchmark of the certification routes: analytic margin (ms), LMI certificates (s), the
+decided answer on the hardest (multi-time-scale) members next to the older vertex LMI, and
+the whole stability table on 2 cores.
 
-Usage: python experiments/bench_certify.py [--repeat N] [--skip-table] [--json]
+Usage: python experiments/bench_certify.py [--repeat N] [--skip-table] [--skip-hard] [--json]
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--skip-table", action="store_true")
+    ap.add_argument("--skip-hard", action="store_true",
+                    help="skip the multi-time-scale refutation members (minutes)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.repeat < 1:
@@ -52,6 +55,25 @@ def main(argv=None) -> int:
         out[f"lmi_certificate_s_{kind}"] = _time(
             lambda: robust_stability_lmi(c, (1 / 800, 1 / 400), (k0, k1), kappa_rate_1_s3=rate),
             max(1, args.repeat // 5))
+    if not args.skip_hard:
+        # the hardest members: the refutation's H-inf/H2 designs (modes 1e-6 ... 1e5 rad/s);
+        # the older vertex/multiconvexity LMI (robust_stability_lmi) next to certify_loop
+        from rtverify.certify import certify_loop
+        from rtverify.refute.candidates import (as_force_controller, design_h2_lag_cover,
+                                                design_hinf_lag_cover, design_hinf_nominal_lag)
+        hard = {"hinf_lag_cover": design_hinf_lag_cover(400.0, m1=2),
+                "hinf_nominal_lag": design_hinf_nominal_lag(400.0, tau_design_s=1 / 200),
+                "h2_lag_cover": design_h2_lag_cover(400.0, rho=0.3)}
+        for name, d in hard.items():
+            c = as_force_controller(d, name)
+            t = time.perf_counter()
+            old = robust_stability_lmi(c, (1 / 800, 1 / 200), (k0, k1), kappa_rate_1_s3=rate)
+            out[f"old_lmi_s_{name}"] = time.perf_counter() - t
+            out[f"old_lmi_certified_{name}"] = float(old.certified)
+            t = time.perf_counter()
+            new = certify_loop(c)
+            out[f"certify_loop_s_{name}"] = time.perf_counter() - t
+            out[f"certify_loop_certified_{name}"] = float(new.certified)
     if not args.skip_table:
         t = time.perf_counter()
         _, timing = stability_table(workers=2)

@@ -83,12 +83,39 @@ def _force_controller(kind: str, omega0: float, delta):
     return result.force_controller, result
 
 
+def _file_or_kind(args, *, needs):
+    """The controller of a command: ``--controller-file`` or ``--controller`` + ``needs``."""
+    if args.controller_file is not None:
+        if args.controller is not None:
+            raise UsageError("argument --controller-file: not allowed with --controller")
+        for opt in ("omega0", "delta"):
+            if getattr(args, opt, None) is not None:
+                raise UsageError(f"argument --{opt}: only with --controller, not with "
+                                 "--controller-file")
+        from rtverify.certify import load_controller_file
+        try:
+            return load_controller_file(args.controller_file)
+        except ValueError as exc:
+            raise UsageError(f"argument --controller-file: {exc}") from None
+    if args.controller is None:
+        raise UsageError("argument --controller: required (or give --controller-file)")
+    missing = [f"--{n.replace('_', '-')}" for n in needs if getattr(args, n, None) is None]
+    if missing:
+        raise UsageError(f"argument {missing[0]}: required with --controller")
+    return None
+
+
 def cmd_simulate(args) -> int:
     from rtverify.simulate import Scenario, SimulationOptions, simulate
+    file_ctrl = _file_or_kind(args, needs=("omega0",))
     if args.delta is not None and args.controller != "pd":
         raise UsageError("argument --delta: only applies to --controller pd")
     params = _study_params(args)
-    ctrl, _ = _force_controller(args.controller, args.omega0, args.delta)
+    if file_ctrl is not None:
+        ctrl = file_ctrl
+        args.controller = "file"
+    else:
+        ctrl, _ = _force_controller(args.controller, args.omega0, args.delta)
     opts = {"t_end_s": args.t_end}
     if args.dt is not None:
         opts["dt_s"] = args.dt
@@ -119,8 +146,8 @@ def cmd_simulate(args) -> int:
         "bounded_rms_force_N": row["rms_force_N"],
         "wall_s": time.perf_counter() - wall0,
     }
-    lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s, tau_m = {args.tau_m:g} s: "
-             f"{status}"]
+    where = "" if args.omega0 is None else f" at omega0 = {args.omega0:g} rad/s,"
+    lines = [f"{args.controller}{where} tau_m = {args.tau_m:g} s: {status}"]
     if stable:
         lines.append(f"  RMS tangential position error {row['rms_position_m']:.4e} m")
         lines.append(f"  RMS normal force error        {row['rms_force_N']:.4e} N")
@@ -219,10 +246,25 @@ def cmd_certify(args) -> int:
 
 
 def cmd_limit(args) -> int:
-    try:
-        from rtverify.certify import stability_limit
-    except ImportError:
-        raise UsageError("argument command: 'limit' is not yet available") from None
+    file_ctrl = _file_or_kind(args, needs=("tau_m",))
+    if file_ctrl is not None:
+        from rtverify.certify import kappa_range, margin_over_kappa
+        if args.tau_m is not None:
+            raise UsageError("argument --tau-m: only with --controller (a controller file "
+                             "has no omega0 to limit; its limit is the largest tau_m)")
+        t0 = time.perf_counter()
+        worst, _, _ = margin_over_kappa(file_ctrl, kappa_range(), certify=True)
+        payload = {"controller": "file", "order": int(file_ctrl.order),
+                   "tau_m_max_s": _io.finite_or_none(worst.tau_max_s)
+                   if worst.status != "unstable_nominal" else 0.0,
+                   "status": worst.status, "kappa_worst_1_s2": worst.kappa_1_s2,
+                   "crossing_rad_s": _io.finite_or_none(worst.crossing_rad_s),
+                   "wall_s": time.perf_counter() - t0}
+        lines = [f"controller file (order {file_ctrl.order}): largest drive time constant "
+                 f"tau_m_max = {worst.tau_max_s:.6g} s over all configurations ({worst.status})"]
+        _emit(args, payload, lines)
+        return 0
+    from rtverify.certify import stability_limit
     res = stability_limit(args.controller, args.tau_m, delta_rad_s=args.delta)
     keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
             "omega0_max_floquet_rad_s")
@@ -271,6 +313,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="rtverify", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
+    def _controller_args(sp):
+        sp.add_argument("--controller", choices=CONTROLLERS, default=None,
+                        help="force controller kind")
+        sp.add_argument("--controller-file", default=None, metavar="PATH",
+                        help='JSON {"A","B","C","D"} of any SISO force controller (e_F in N '
+                             "-> v, SI units) instead of --controller")
+        sp.add_argument("--json", action="store_true", help="print one JSON object")
+
     def common(sp, *, controller=True):
         if controller:
             sp.add_argument("--controller", required=True, choices=CONTROLLERS,
@@ -278,9 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--json", action="store_true", help="print one JSON object")
 
     s = sub.add_parser("simulate", help="simulate the hybrid closed loop for 2 s")
-    common(s)
-    s.add_argument("--omega0", required=True, type=_positive("--omega0"),
-                   help="design frequency (rad/s)")
+    _controller_args(s)
+    s.add_argument("--omega0", type=_positive("--omega0"), default=None,
+                   help="design frequency (rad/s), with --controller")
     s.add_argument("--tau-m", required=True, type=_positive("--tau-m"),
                    help="drive time constant (s)")
     s.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
@@ -315,9 +365,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tame-differentiator pole of the PD (rad/s)")
     c.set_defaults(func=cmd_certify)
 
-    lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant")
-    common(lim)
-    lim.add_argument("--tau-m", required=True, type=_positive("--tau-m"))
+    lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant; for "
+                                       "a controller file, the largest certified tau_m")
+    _controller_args(lim)
+    lim.add_argument("--tau-m", type=_positive("--tau-m"), default=None,
+                     help="drive time constant (s), with --controller")
     lim.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
     lim.set_defaults(func=cmd_limit)
 

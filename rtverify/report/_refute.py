@@ -152,8 +152,11 @@ def latex_section(summary: dict, table: str = "") -> str:
              "advance: a design qualifies only if it is certified stable for every "
              f"$\\tau_m\\in[{c['tau_interval_s'][0] * 1e3:.2f},"
              f"{c['tau_interval_s'][1] * 1e3:.2f}]$\\,ms and every configuration along the "
-             "circle---by the exact analytic lag margin ($\\tau_{\\max}>1/200$\\,s) \\emph{and} "
-             "by a parameter-dependent LMI certificate re-checked without the solver---and if "
+             "circle: the frozen loops on the whole $(\\tau_m,\\kappa')$ box are proved "
+             "Hurwitz in exact arithmetic (edge theorem, resultant and Sturm counts) "
+             "\\emph{and} a parameter-dependent Lyapunov function proves the loop stable for "
+             "the actual, rate-bounded variation of the configuration, every linear matrix "
+             "inequality re-checked in exact rational arithmetic---and if "
              "its simulations on the $\\tau_m$ grid "
              f"({', '.join(f'1/{round(1 / t):d}' for t in c['tau_grid_s'])}\\,s) are stable and "
              f"converge when the step is halved (within {CONVERGENCE_RTOL * 100:.0f}\\,\\%). "
@@ -187,9 +190,7 @@ def latex_section(summary: dict, table: str = "") -> str:
                          f"{hf.get('n_sim_stable', 0)} of them are stable on the grid, the best "
                          f"with {_num(hf.get('best_sim_rms_force_N'))}\\,N, but they carry "
                          "closed-loop modes within a few $10^{-2}$\\,s$^{-1}$ of the imaginary "
-                         "axis (from the paper's $W_1$ floor and the shifted design plant) and the "
-                         "certificates fail partly for numerical reasons; this is a limit of the "
-                         "certified comparison, not evidence that $H_\\infty$ cannot do better.")
+                         "axis (from the paper's $W_1$ floor and the shifted design plant).")
         o = v.get("best_overall")
         if o:
             lines.append(f"The best design overall is {who(o)} with "

@@ -106,3 +106,19 @@ def test_paper_designs_decided(kind, omega0, expected):
     else:
         assert c.tau_max_s > 1 / 200
         assert c.routes["lmi_rate"]["status"] == "certified"
+
+
+def test_cli_simulate_and_limit_take_the_same_file(tmp_path):
+    # the file is what `rtverify design --json` prints for the controller `simulate` uses
+    d = json.loads(_run("design", "--controller", "pd", "--omega0", "400", "--json").stdout)
+    f = _write(tmp_path, {k: d[k] for k in ("A", "B", "C", "D")})
+    a = json.loads(_run("simulate", "--controller-file", f, "--tau-m", "0.0025", "--json").stdout)
+    b = json.loads(_run("simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025",
+                        "--json").stdout)
+    assert a["status"] == b["status"] == "stable"
+    assert a["rms_force_N"] == b["rms_force_N"]          # the same realisation, the same bits
+    lim = json.loads(_run("limit", "--controller-file", f, "--json").stdout)
+    tm = min(pd_lag_margin_closed_form(400.0, 4e5, k)[0] for k in np.linspace(K0, K1, 201))
+    assert lim["status"] == "certified" and lim["tau_m_max_s"] == pytest.approx(tm, rel=1e-6)
+    r = _run("limit", "--controller-file", f, "--tau-m", "0.002")
+    assert r.returncode == 2 and "--tau-m" in r.stderr
