@@ -6,6 +6,11 @@ plant        generalized plants (mixed sensitivity with improper W3), partition,
 norms        H∞ norm (bounded real lemma LMI, Hamiltonian iteration), H2 norm (Gramian, LMI),
              solver-free bounded-real and H2 certificates
 synthesis    H∞ / H2 output-feedback synthesis, feasibility at fixed γ, bisection on a weight
+             (entry point re-exporting hinf, h2 and parameter_search)
+hinf         H∞: elimination LMIs (γ*), change of variables (plain or in balanced
+             coordinates), exact closed-loop certificate, feasibility at fixed γ
+h2           H2 synthesis
+parameter_search  bisection on a scalar weight parameter (compiled problems)
 stability    Lyapunov, polytopic quadratic and affine parameter-dependent stability
 certificate  frozen, re-checkable certificates (float64 and exact rational)
 riccati      Riccati-based H∞ existence test (the independent cross-check)
@@ -25,8 +30,8 @@ from .riccati import RiccatiTest, hinf_riccati_test, riccati_optimal_gamma
 from .stability import (box_parameter_stability, lyapunov_stability,
                         parameter_dependent_stability, quadratic_stability)
 from .synthesis import (FeasibilityResult, H2SynthesisResult, HinfWorkspace,
-                        ParameterSearchResult, SynthesisResult, h2_synthesis, hinf_feasible,
-                        hinf_synthesis, maximize_parameter)
+                        ParameterSearchResult, SynthesisResult, SynthesisResultBase,
+                        h2_synthesis, hinf_feasible, hinf_synthesis, maximize_parameter)
 
 __all__ = [
     "Certificate", "LmiConstraint", "Verification",
@@ -38,5 +43,6 @@ __all__ = [
     "lyapunov_stability", "parameter_dependent_stability", "quadratic_stability",
     "box_parameter_stability",
     "FeasibilityResult", "H2SynthesisResult", "HinfWorkspace", "ParameterSearchResult",
-    "SynthesisResult", "h2_synthesis", "hinf_feasible", "hinf_synthesis", "maximize_parameter",
+    "SynthesisResult", "SynthesisResultBase", "h2_synthesis", "hinf_feasible",
+    "hinf_synthesis", "maximize_parameter",
 ]

@@ -163,3 +163,23 @@ def test_h2_rejects_d11_and_drop_option():
     res = h2_synthesis(gp, drop_d11=True)
     assert res.status == "certified", res.message
     assert res.info["drop_d11"] is True
+
+
+def test_hinf_and_h2_results_share_one_base_and_status_vocabulary():
+    from lmi.certificate import STATUSES
+    from lmi.synthesis import H2SynthesisResult, SynthesisResult, SynthesisResultBase
+
+    gp = textbook_plant()
+    r_inf = hinf_synthesis(gp)
+    r_2 = h2_synthesis(textbook_plant_h2())
+    for r, kind in ((r_inf, "hinf"), (r_2, "h2")):
+        assert isinstance(r, SynthesisResultBase)
+        assert r.status in STATUSES and r.norm_kind == kind
+        assert r.certified == (r.status == "certified")
+    assert (r_inf.bound, r_inf.optimum, r_inf.closed_loop_norm) == (
+        r_inf.gamma_lmi, r_inf.gamma_opt, r_inf.gamma_closed_loop)
+    assert (r_2.bound, r_2.optimum, r_2.closed_loop_norm) == (
+        r_2.h2_lmi, r_2.h2_opt, r_2.h2_closed_loop)
+    for cls in (SynthesisResult, H2SynthesisResult):
+        with pytest.raises(ValueError, match="status"):
+            cls(controller=None, status="ok")
