@@ -338,7 +338,8 @@ def _unscale_controller(Ak, Bk, Ck, Dk, sc: _Scaling):
 
 
 def _balance_controller(Ak, Bk, Ck, Dk):
-    """Exact power-of-two balancing of the controller realisation (pitfall 11)."""
+    """Exact power-of-two balancing of the controller realisation (near the optimum its
+    entries grow large; a balanced realisation keeps it well conditioned)."""
     if Ak.shape[0] == 0:
         return Ak, Bk, Ck, Dk
     e = _scaling.balance_states(Ak, Bk, Ck)
