@@ -110,14 +110,21 @@ def cmd_simulate(args) -> int:
         SimulationOptions(**opts)
     except ValueError as exc:
         raise UsageError(f"argument --dt: {exc}") from None
-    if args.t_end >= 2.0:
-        opts["record_stride"] = 5     # for the growth test of the instability criterion
     options = SimulationOptions(**opts)
     wall0 = time.perf_counter()
-    res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
+    try:
+        res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
+    except ValueError as exc:     # a refused step count or controller realisation
+        arg = "--tau-m" if "tau_m_s" in str(exc) else "--dt" if "dt_s" in str(exc) else \
+            "--delta" if args.controller == "pd" else "--omega0"
+        raise UsageError(f"argument {arg}: {exc}") from None
     row = res.row(0)
     # the one instability rule: SimulationResult.classify (diverged, contact lost, growing)
     status = row["status"]
+    if status == "unresolved":
+        raise UsageError(f"argument --dt: the run diverges at dt = {res.dt_s:g} s but not at "
+                         f"dt/4: the step is outside the integrator's stability region for "
+                         f"this loop; use --dt {res.dt_s / 4:g} or smaller")
     stable = status == "stable"
     metrics = ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_position_m",
                "max_force_N")

@@ -354,23 +354,24 @@ def omega0_limit_floquet(kind: str, tau_m_s: float, delta_rad_s: float | None = 
     return float(w), info
 
 
-def simulated_instability(result, *, floor_N: float = 1e-3, growth: float = 1.0) -> np.ndarray:
+def simulated_instability(result, *, growth: float = 1.0) -> np.ndarray:
     """Instability verdict per scenario of a ``simulate`` batch: status not ``stable``.
 
     The rule itself is ``SimulationResult.classify`` (diverged, contact lost, or a
-    deviation from the periodic steady state that grows); this is its boolean view.
+    deviation from the periodic steady state that grows from one whole task period to the
+    next); this is its boolean view. The growth floor is ``SimulationOptions.settle_N``.
 
     Parameters
     ----------
     result : SimulationResult
-    floor_N, growth : float
-        Passed to ``SimulationResult.classify``.
+    growth : float
+        Per-period growth factor that flags instability (``SimulationResult.classify``).
 
     Returns
     -------
     ndarray of bool
     """
-    return result.classify(floor_N=floor_N, growth=growth) != "stable"
+    return result.classify(growth=growth) != "stable"
 
 
 def omega0_limit_simulated(cases, *, params: StudyParams | None = None, n_grid: int = 12,
@@ -405,7 +406,7 @@ def omega0_limit_simulated(cases, *, params: StudyParams | None = None, n_grid: 
             ctrl = make_controller(c["kind"], float(w), c.get("delta_rad_s"),
                                    **c.get("design_options", {}))
             scen.append(Scenario(ctrl, c["tau_m_s"], label=f"{c['kind']}:{w:.1f}"))
-    kw = {"t_end_s": t_end_s, "record_stride": 5}
+    kw = {"t_end_s": t_end_s}
     if dt_s is not None:
         kw["dt_s"] = dt_s
     res = simulate(scen, params, SimulationOptions(**kw))

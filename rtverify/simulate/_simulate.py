@@ -66,6 +66,12 @@ class SimulationOptions:
         A normal force error beyond this marks the run diverged. Default 1e4.
     record_stride : int or None
         Record the error signals every ``record_stride`` steps (None: no recording).
+    settle_N : float
+        Growth-test floor (N): a deviation from periodicity at or below this counts as
+        settled, never as growth (see ``SimulationResult.classify``). Default 1e-3.
+    refine_divergence : bool
+        Re-run a diverged scenario at a quarter of the step; ``diverged`` is reported only
+        if it diverges there too, else ``unresolved`` (default True).
     """
 
     t_end_s: float = 2.0
@@ -74,12 +80,15 @@ class SimulationOptions:
     max_position_error_m: float = 0.05
     max_force_error_N: float = 1.0e4
     record_stride: int | None = None
+    settle_N: float = 1.0e-3
+    refine_divergence: bool = True
 
     def __post_init__(self) -> None:
         check_positive("t_end_s", self.t_end_s)
         check_positive("dt_s", self.dt_s)
         check_positive("max_position_error_m", self.max_position_error_m)
         check_positive("max_force_error_N", self.max_force_error_N)
+        check_positive("settle_N", self.settle_N)
         if not 0 <= self.t_metric_start_s < self.t_end_s:
             raise ValueError(f"`t_metric_start_s` must be in [0, t_end_s={self.t_end_s}), "
                              f"got {self.t_metric_start_s!r}")
@@ -118,6 +127,26 @@ class SimulationResult:
     trajectories : dict or None
         With ``record_stride``: ``t_s`` (n,), ``e_tangential_m``, ``e_force_N`` (n, N),
         ``x_m`` (n, N, 2).
+    deviation_N : ndarray, shape (N, n_periods)
+        deviation_N[i, j] = max over the task period (jP, (j+1)P] of
+        D(t) = |e_F(t) − e_F(t − P)| (N); NaN where not simulated (column 0 is always NaN:
+        D needs one period of history). May extend one period beyond t_end (see
+        :meth:`classify`).
+    period_s : float
+        Task period P = 2π/ψ̇_d (s).
+    extension_diverged : ndarray of bool
+        The run diverged in the period simulated beyond t_end for the growth test.
+    late_deviation_N : ndarray
+        max D over the last half period of the horizon (N), the settling test.
+    settle_N : float
+        Growth-test floor of the options (N).
+    t_end_s : float
+        Horizon (s).
+    divergence_confirmed : ndarray of bool or None
+        For diverged runs: whether the run diverged at a quarter of the step too (None
+        when ``refine_divergence`` was off).
+    dt_used_s : ndarray
+        Step actually used per scenario (s): ``dt_s`` or ``dt_s``/m for a fast drive lag.
     """
 
     scenarios: tuple
@@ -133,6 +162,14 @@ class SimulationResult:
     wall_s: float
     final_state: np.ndarray = field(default=None, repr=False)
     trajectories: dict | None = field(default=None, repr=False)
+    deviation_N: np.ndarray = field(default=None, repr=False)
+    period_s: float = 1.0
+    extension_diverged: np.ndarray = field(default=None, repr=False)
+    late_deviation_N: np.ndarray = field(default=None, repr=False)
+    settle_N: float = 1.0e-3
+    t_end_s: float = 2.0
+    divergence_confirmed: np.ndarray = field(default=None, repr=False)
+    dt_used_s: np.ndarray = field(default=None, repr=False)
 
     @property
     def stable(self) -> np.ndarray:
@@ -144,48 +181,66 @@ class SimulationResult:
         """Boolean array: the run stayed bounded over the horizon (its RMS values exist)."""
         return np.isin(self.status, [s.value for s in BOUNDED_STATUSES])
 
-    def classify(self, *, floor_N: float = 1e-3, growth: float = 1.0) -> np.ndarray:
-        """The instability rule: one status per scenario (``rtverify.status.Status`` values).
+    def classify(self, *, growth: float = 1.0) -> np.ndarray:
+        """The instability rule: one ``rtverify.status.Status`` value per scenario.
 
-        ``diverged`` if the run diverged (non-finite state or an error beyond the thresholds
-        of ``SimulationOptions``); else ``contact_lost`` if the penetration ever reached zero;
-        else ``growing`` if the deviation from the 1-periodic steady state grows; else
-        ``stable``. The growth test uses D(t) = |e_F(t) − e_F(t − 1 s)| over the last second of
-        the recorded run: growing if max D over the second half of that second exceeds
-        ``growth`` × max D over its first half and ``floor_N``. Without recorded trajectories
-        (or with t_end < 2 s) no growth test is made.
+        * ``diverged``: non-finite state or an error beyond the thresholds of
+          ``SimulationOptions``, confirmed at a quarter of the step;
+        * ``unresolved``: diverged at the step but not at a quarter of it (the integrator
+          failed, no verdict on the loop);
+        * ``contact_lost``: bounded, but the penetration reached zero in [0, t_end];
+        * ``growing``: the deviation from the 1-periodic steady state grows from one whole
+          task period to the next;
+        * ``stable``: otherwise.
+
+        Growth test. The steady state of the loop is P-periodic (P = 2π/ψ̇_d, 1 s), and
+        the loop is periodically time-varying, so only whole periods compare like with like:
+        with d_j = max over (jP, (j+1)P] of |e_F(t) − e_F(t − P)|, the run grows if
+        d_J > ``growth`` · d_{J−1} and d_J > ``settle_N``, J the last whole period. A stable
+        orbit's d_j shrinks like its largest Floquet multiplier, |μ|^j; an unstable one grows
+        like |μ|^j. d_j needs period j − 1 as history, so two values need three periods.
+        With t_end ≥ 3P the last two whole periods of the run are used. With
+        2P ≤ t_end < 3P (the default t_end = 2 s) only d_1 exists inside the horizon, and it
+        also holds the start-up transient (D at t ∈ (P, 2P] looks back into (0, P]). A run
+        whose D stays ≤ ``settle_N`` over the last half period of the horizon (looking back
+        at (P/2, P], after the start-up transient) has settled onto the periodic orbit and
+        is not tested further; any other bounded run in contact is simulated one period
+        beyond t_end (metrics, contact and final state still refer to [0, t_end]) and d_2
+        is compared with d_1; diverging in that period counts as growing. Limitation: a
+        growing mode whose deviation is still below ``settle_N`` at t_end is not seen. With t_end < 2P no
+        growth test is possible and bounded runs in contact are reported ``stable``.
 
         Parameters
         ----------
-        floor_N : float
-            Deviations below this (N) never count as growth.
         growth : float
-            Growth factor that flags instability (default 1: any growth).
+            Factor of per-period growth that flags instability, > 0 (default 1).
 
         Returns
         -------
         ndarray of str
         """
+        growth = check_positive("growth", growth)
+        N = len(self.scenarios)
         alive = np.isnan(self.diverged_at_s)
-        grow = np.zeros(alive.shape, dtype=bool)
-        tr = self.trajectories
-        if tr is not None and tr["t_s"][-1] >= 2.0 - 1e-9:
-            t = tr["t_s"]
-            e = tr["e_force_N"]
-            t_end = t[-1]
-            i1 = np.searchsorted(t, t_end - 1.0 - 1e-9)
-            lag = np.searchsorted(t, t[i1] + 1.0 - 1e-9) - i1
-            idx = np.arange(i1, t.size)
-            idx = idx[idx - lag >= 0]
-            with np.errstate(invalid="ignore"):
-                D = np.abs(e[idx] - e[idx - lag])
-                half = idx.size // 2
-                d1 = np.max(D[:half], axis=0)
-                d2 = np.max(D[half:], axis=0)
-                grow = ((d2 > growth * d1) & (d2 > floor_N)) | ~np.isfinite(d2)
+        grow = np.zeros(N, dtype=bool)
+        dev = self.deviation_N
+        if dev is not None:
+            P = self.period_s
+            j_last = int(math.floor(self.t_end_s / P + 1e-9)) - 1   # last whole period
+            if j_last >= 2:
+                d0, d1 = dev[:, j_last - 1], dev[:, j_last]
+                grow = (d1 > growth * d0) & (d1 > self.settle_N)
+            elif j_last == 1:
+                d0 = dev[:, 1]
+                d1 = dev[:, 2] if dev.shape[1] > 2 else np.full(N, np.nan)
+                with np.errstate(invalid="ignore"):
+                    grow = (d1 > growth * d0) & (d1 > self.settle_N)
+                grow |= self.extension_diverged
         out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
         out[alive & grow] = Status.GROWING.value
         out[alive & self.contact_lost] = Status.CONTACT_LOST.value
+        if self.divergence_confirmed is not None:
+            out[~alive & ~self.divergence_confirmed] = Status.UNRESOLVED.value
         return np.array(out, dtype=str)
 
     def row(self, i: int) -> dict:
@@ -229,15 +284,159 @@ def initial_state(params: StudyParams) -> tuple[np.ndarray, np.ndarray]:
     return q0, Jinv @ xd0
 
 
-def _pad_controllers(ctrls: Sequence[ForceController]):
+#: A realisation whose feedthrough exceeds its DC gain by more than this is simulated in
+#: the rate-input form (see ``_controller_arrays``).
+RATE_FORM_RATIO = 1.0e6
+#: Largest controller coefficient the simulation accepts (products must stay finite).
+MAX_COEFFICIENT = 1.0e150
+
+
+def _rate_form(c: ForceController):
+    """(A, B', C, D', z0-gain) of the rate-input form of c, or None to keep (A, B, C, D).
+
+    With w = z + A⁻¹B e the controller reads ẇ = A w + (A⁻¹B) ė, v = C w + K(0) e + D_ė ė,
+    K(0) = D − C A⁻¹ B, w(0) = A⁻¹B e(0): the same input-output map, stepped exactly under
+    the same Hermite model (ė is the derivative of the cubic). When the feedthrough D is
+    much larger than K(0) (a tame differentiator with δ ≫ ω0: D = k_p + k_d δ) the original
+    output D e + C z cancels catastrophically, while C w + K(0) e does not.
+    """
+    k = c.order
+    if k == 0:
+        return None
+    A = np.asarray(c.A, float); B = np.asarray(c.B, float)
+    C = np.asarray(c.C, float); D = float(c.D)
+    if np.linalg.cond(A) > 1e12:
+        return None
+    AiB = np.linalg.solve(A, B)
+    K0 = D - float(C @ AiB)
+    if not abs(D) > RATE_FORM_RATIO * abs(K0):
+        return None
+    return A, AiB, C, K0, AiB
+
+
+def _controller_arrays(ctrls: Sequence[ForceController], h: float):
+    """Propagators and output maps, each controller at its own order, then padded.
+
+    The exact propagators of a controller are computed from its own (A, B) only, and the
+    padding (identity block of Φ, zero rows of G, zero C and zero initial gain) makes every
+    padded operation of the kernel an exact no-op (x + 0·0 = x), so a scenario's arithmetic
+    does not depend on the other controllers of its batch.
+    """
     n = max(c.order for c in ctrls)
     N = len(ctrls)
-    A = np.zeros((N, n, n)); B = np.zeros((N, n)); C = np.zeros((N, n))
-    D = np.array([c.D for c in ctrls]); Dd = np.array([c.D_dot for c in ctrls])
+    C = np.zeros((N, n)); Z0 = np.zeros((N, n))
+    D = np.array([c.D for c in ctrls], dtype=float)
+    Dd = np.array([c.D_dot for c in ctrls], dtype=float)
+    rate = np.zeros(N, dtype=np.bool_)
+    Phi_f = np.zeros((N, n, n)); G_f = np.zeros((N, 4, n))
+    Phi_h = np.zeros((N, n, n)); G_h = np.zeros((N, 4, n))
+    cache: dict = {}
     for i, c in enumerate(ctrls):
         k = c.order
-        A[i, :k, :k] = c.A; B[i, :k] = c.B; C[i, :k] = c.C
-    return A, B, C, D, Dd
+        key = id(c)
+        if key not in cache:
+            big = max([abs(float(c.D)), abs(float(c.D_dot))]
+                      + [float(np.max(np.abs(x))) for x in (c.A, c.B, c.C) if np.size(x)])
+            if not big <= MAX_COEFFICIENT:
+                raise ValueError(f"controller of scenario {i}: a coefficient of magnitude "
+                                 f"{big:.3g} exceeds {MAX_COEFFICIENT:.0e}, beyond what the "
+                                 "double-precision simulation can evaluate (for a PD, use the "
+                                 "ideal derivative delta_rad_s=inf)")
+            rf = _rate_form(c)
+            if rf is None:
+                A, B, Ck, Dk, z0 = (np.asarray(c.A, float), np.asarray(c.B, float),
+                                    np.asarray(c.C, float), float(c.D), np.zeros(k))
+            else:
+                A, B, Ck, Dk, z0 = rf
+            A = A.reshape(1, k, k); B = B.reshape(1, k)
+            cache[key] = (HermiteStepper.build(A, B, h), HermiteStepper.build(A, B, h / 2),
+                          Ck, Dk, z0, rf is not None)
+        full, half, Ck, Dk, z0, is_rate = cache[key]
+        C[i, :k] = Ck
+        D[i] = Dk
+        Z0[i, :k] = z0
+        rate[i] = is_rate
+        for Phi, G, st in ((Phi_f, G_f, full), (Phi_h, G_h, half)):
+            Phi[i] = np.eye(n)
+            Phi[i, :k, :k] = st.Phi[0]
+            G[i, :, :k] = st.G[0]
+    return Phi_f, G_f, Phi_h, G_h, C, D, Dd, rate, Z0
+
+
+def _run(scenarios, params, opt, h, n_steps, stride):
+    """One kernel call for the batch at step h (s); returns the raw output arrays."""
+    N = len(scenarios)
+    P_task = params.task.angular_rate_rad_s
+    period = 2.0 * math.pi / abs(P_task) if P_task != 0 else 1.0
+    q = period / h
+    n_metric0 = int(math.ceil(opt.t_metric_start_s / h - 1e-9))
+    j_last = int(math.floor(opt.t_end_s / period + 1e-9)) - 1
+    n_ext = int(math.ceil(period / h - 1e-9)) if j_last == 1 else 0
+    n_per = int(math.ceil((n_steps + n_ext) / q - 1e-9)) + 1
+    Phi_f, G_f, Phi_h, G_h, C, D, Dd, rate, Z0 = _controller_arrays(
+        [s.controller for s in scenarios], h)
+    has_lag = np.array([s.tau_m_s is not None for s in scenarios])
+    inv_tau = np.array([0.0 if s.tau_m_s is None else 1.0 / s.tau_m_s for s in scenarios])
+    q0, qd0 = initial_state(params)
+    y_init = np.zeros((N, 6))
+    y_init[:, 0:2] = q0
+    y_init[:, 2:4] = qd0
+    n_rec = n_steps // stride + 1 if stride else 1
+    out = {
+        "rec_et": np.full((n_rec, N), np.nan), "rec_eF": np.full((n_rec, N), np.nan),
+        "rec_x": np.full((n_rec, N, 2), np.nan), "metrics": np.zeros((N, 5)),
+        "diverged_at": np.full(N, np.nan), "contact_lost": np.zeros(N, dtype=np.bool_),
+        "final": np.zeros((N, 6 + C.shape[1])), "deviation": np.full((N, n_per), np.nan),
+        "ext_diverged": np.zeros(N, dtype=np.bool_), "late_dev": np.full(N, np.nan),
+    }
+    run_batch(pack_params(params), n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h,
+              C, D, Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m, opt.max_force_error_N,
+              opt.settle_N, stride, out["rec_et"], out["rec_eF"], out["rec_x"], out["metrics"],
+              out["diverged_at"], out["contact_lost"], out["final"], out["deviation"],
+              out["late_dev"], out["ext_diverged"])
+    out["period"] = period
+    out["n_metric0"] = n_metric0
+    return out
+
+
+#: Refinement factor of the divergence check (the step is divided by it).
+REFINE_FACTOR = 4
+#: Stated step bound for the drive lag: h ≤ LAG_STEP_BOUND · τ_m. Classical RK4 is stable on
+#: the negative real axis for h·λ ≤ 2.785; the bound keeps the drive pole λ = −1/τ_m inside
+#: with a 28 % margin (the paper's τ_m ≥ 1/800 s at the default step gives h/τ_m ≤ 1.6).
+LAG_STEP_BOUND = 2.0
+#: Largest number of steps of one scenario that ``simulate`` accepts (≈ 2 min of compute).
+MAX_STEPS = 50_000_000
+
+
+def _step_factor(h: float, tau_m_s: float | None) -> int:
+    """Integer m ≥ 1 such that h/m ≤ LAG_STEP_BOUND · τ_m."""
+    if tau_m_s is None:
+        return 1
+    return max(1, int(math.ceil(h / (LAG_STEP_BOUND * tau_m_s) - 1e-9)))
+
+
+def _merge(parts, N, n_ctrl):
+    """Scatter per-group kernel outputs (index arrays, outputs) into batch arrays."""
+    first = parts[0][1]
+    n_per = max(o["deviation"].shape[1] for _, o in parts)
+    out = {
+        "rec_et": np.full((first["rec_et"].shape[0], N), np.nan),
+        "rec_eF": np.full((first["rec_eF"].shape[0], N), np.nan),
+        "rec_x": np.full((first["rec_x"].shape[0], N, 2), np.nan),
+        "metrics": np.zeros((N, 5)), "diverged_at": np.full(N, np.nan),
+        "contact_lost": np.zeros(N, dtype=bool), "final": np.zeros((N, 6 + n_ctrl)),
+        "deviation": np.full((N, n_per), np.nan), "ext_diverged": np.zeros(N, dtype=bool),
+        "late_dev": np.full(N, np.nan), "period": first["period"],
+    }
+    for idx, o in parts:
+        for k in ("rec_et", "rec_eF", "rec_x"):
+            out[k][:, idx] = o[k]
+        for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
+            out[k][idx] = o[k]
+        out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
+        out["deviation"][np.ix_(idx, np.arange(o["deviation"].shape[1]))] = o["deviation"]
+    return out
 
 
 def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
@@ -249,7 +448,20 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     exactly (matrix exponential) with a cubic-Hermite model of the force-error input, built
     from the exact force-error rate at the stage points (see ``_integrator``). The loop over
     scenarios and steps is compiled (numba) and runs the scenarios in parallel threads. A
-    scenario stops at its last finite state when it diverges, so it cannot affect others.
+    scenario stops at its last finite state when it diverges. A scenario's arithmetic does
+    not depend on the other scenarios of its batch: the results are the same bits alone or in
+    any batch.
+
+    The integrator never decides stability:
+
+    * the drive pole −1/τ_m is kept inside RK4's stability region by a stated bound: a
+      scenario whose τ_m is below ``options.dt_s / 2`` is run at the step h/m with the
+      smallest integer m such that h/m ≤ 2 τ_m (same sample times, metric window and
+      recording; ``dt_used_s`` reports it). More than 5·10⁷ steps are refused (ValueError);
+    * a scenario that diverges is re-run at a quarter of its step and reported
+      ``diverged`` only if it diverges there too (with the refined divergence time);
+      otherwise its status is ``unresolved``: the step, not the loop, failed (choose a
+      smaller ``dt_s``).
 
     Parameters
     ----------
@@ -262,6 +474,12 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     Returns
     -------
     SimulationResult
+        ``status`` is set by :meth:`SimulationResult.classify`.
+
+    Raises
+    ------
+    ValueError
+        A scenario would need more than 5·10⁷ steps (names ``dt_s`` / ``tau_m_s``).
     """
     scenarios = tuple(scenarios)
     if not scenarios:
@@ -278,52 +496,68 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     N = len(scenarios)
     n_steps = int(math.ceil(opt.t_end_s / opt.dt_s - 1e-9))
     h = opt.t_end_s / n_steps
-    n_metric0 = int(math.ceil(opt.t_metric_start_s / h - 1e-9))
-
-    A, B, C, D, Dd = _pad_controllers([s.controller for s in scenarios])
-    full = HermiteStepper.build(A, B, h)
-    half = HermiteStepper.build(A, B, h / 2)
-    has_lag = np.array([s.tau_m_s is not None for s in scenarios])
-    inv_tau = np.array([0.0 if s.tau_m_s is None else 1.0 / s.tau_m_s for s in scenarios])
-
-    q0, qd0 = initial_state(params)
-    y_init = np.zeros((N, 6))
-    y_init[:, 0:2] = q0
-    y_init[:, 2:4] = qd0
     stride = opt.record_stride or 0
-    n_rec = n_steps // stride + 1 if stride else 1
-    rec_et = np.full((n_rec, N), np.nan)
-    rec_eF = np.full((n_rec, N), np.nan)
-    rec_x = np.full((n_rec, N, 2), np.nan)
-    metrics = np.zeros((N, 5))
-    diverged_at = np.full(N, np.nan)
-    contact_lost = np.zeros(N, dtype=np.bool_)
-    final = np.zeros((N, 6 + A.shape[1]))
-    run_batch(pack_params(params), n_steps, h, n_metric0, full.Phi, full.G, half.Phi, half.G,
-              C, D, Dd, has_lag, inv_tau, y_init, opt.max_position_error_m,
-              opt.max_force_error_N, stride, rec_et, rec_eF, rec_x,
-              metrics, diverged_at, contact_lost, final)
+    factors = np.array([_step_factor(h, s.tau_m_s) for s in scenarios])
+    worst = int(np.argmax(factors))
+    steps_needed = n_steps * int(factors[worst]) * REFINE_FACTOR
+    if n_steps * REFINE_FACTOR > MAX_STEPS:
+        raise ValueError(f"`dt_s` = {opt.dt_s:g} s over t_end_s = {opt.t_end_s:g} s needs "
+                         f"{n_steps * REFINE_FACTOR:.3g} steps (with the divergence check); "
+                         f"the limit is {MAX_STEPS:.3g}: use dt_s >= "
+                         f"{opt.t_end_s * REFINE_FACTOR / MAX_STEPS:.3g} s")
+    if steps_needed > MAX_STEPS:
+        tau = scenarios[worst].tau_m_s
+        raise ValueError(f"`scenarios[{worst}].tau_m_s` = {tau:g} s needs a step <= "
+                         f"{LAG_STEP_BOUND:g}·tau_m = {LAG_STEP_BOUND * tau:.3g} s, i.e. "
+                         f"{steps_needed:.3g} steps with the divergence check (limit "
+                         f"{MAX_STEPS:.3g}); use tau_m_s >= "
+                         f"{h * n_steps * REFINE_FACTOR / (LAG_STEP_BOUND * MAX_STEPS):.3g} s "
+                         "or tau_m_s=None (no drive lag)")
+    n_ctrl = max(s.controller.order for s in scenarios)
+    parts = []
+    for m in sorted(set(factors.tolist())):
+        idx = np.flatnonzero(factors == m)
+        sub = tuple(scenarios[i] for i in idx)
+        parts.append((idx, _run(sub, params, opt, h / m, n_steps * m, stride * m)))
+    out = _merge(parts, N, n_ctrl)
+    diverged_at = out["diverged_at"]
+    confirmed = None
+    if opt.refine_divergence:
+        confirmed = np.ones(N, dtype=bool)
+        for i in np.flatnonzero(~np.isnan(diverged_at)):
+            m = int(factors[i]) * REFINE_FACTOR
+            fine = _run(scenarios[i:i + 1], params, opt, h / m, n_steps * m, 0)
+            if np.isnan(fine["diverged_at"][0]):
+                confirmed[i] = False
+            else:
+                diverged_at[i] = fine["diverged_at"][0]
     alive = np.isnan(diverged_at)
-    acc = metrics[:, :3].T
-    mx = metrics[:, 3:].T
+    acc = out["metrics"][:, :3].T
+    mx = out["metrics"][:, 3:].T
     rec = None
     if stride:
-        rec = {"t_s": np.arange(n_rec) * stride * h, "e_tangential_m": rec_et,
-               "e_force_N": rec_eF, "x_m": rec_x}
+        n_rec = out["rec_et"].shape[0]
+        rec = {"t_s": np.arange(n_rec) * stride * h, "e_tangential_m": out["rec_et"],
+               "e_force_N": out["rec_eF"], "x_m": out["rec_x"]}
 
+    n_metric0 = int(math.ceil(opt.t_metric_start_s / h - 1e-9))
     window = (n_steps - n_metric0) * h
-    rms = np.sqrt(acc * h / window) if window > 0 else np.full((3, N), np.nan)
+    hs = h / factors
+    rms = np.sqrt(acc * hs / window) if window > 0 else np.full((3, N), np.nan)
     nan = np.where(alive, 1.0, np.nan)
     res = SimulationResult(
         scenarios=scenarios,
         status=np.where(alive, Status.STABLE.value, Status.DIVERGED.value),
         diverged_at_s=diverged_at,
-        contact_lost=contact_lost,
+        contact_lost=out["contact_lost"],
         rms_position_m=rms[0] * nan, rms_force_N=rms[1] * nan,
         rms_position_euclid_m=rms[2] * nan,
         max_position_m=mx[0] * nan, max_force_N=mx[1] * nan,
         dt_s=h, wall_s=time.perf_counter() - wall0,
-        final_state=final, trajectories=rec,
+        final_state=out["final"], trajectories=rec,
+        deviation_N=out["deviation"], period_s=out["period"],
+        extension_diverged=out["ext_diverged"], late_deviation_N=out["late_dev"], settle_N=opt.settle_N, t_end_s=opt.t_end_s,
+        divergence_confirmed=confirmed, dt_used_s=hs,
     )
     object.__setattr__(res, "status", res.classify())
     return res

@@ -44,7 +44,7 @@ def test_reference_orbit_solves_design_model():
 def test_simulated_instability_criterion():
     sc = [Scenario(pd_controller(800.0, 1e6), 1 / 400), Scenario(pd_controller(950.0, 1e6), 1 / 400),
           Scenario(pd_controller(400.0, 1e3), 1 / 400)]
-    res = simulate(sc, PARAMS, SimulationOptions(t_end_s=2.0, record_stride=5))
+    res = simulate(sc, PARAMS, SimulationOptions(t_end_s=2.0))
     assert list(simulated_instability(res)) == [False, True, True]
 
 

@@ -28,20 +28,30 @@ def test_design_model_tracks_exactly():
     assert not res.contact_lost[0]
 
 
-def test_batch_equals_one_by_one():
+def test_batch_equals_one_by_one_bitwise():
+    """Mixed controller orders (0, 1, 2) and a fast drive lag (own step) in one batch: every
+    scenario gives the same bits as alone (padding is an exact no-op)."""
     scenarios = [Scenario(pd_controller(400.0, 1e5), 1 / 400, "a"),
                  Scenario(pd_controller(250.0, 1e3), 1 / 200, "b"),
                  Scenario(pd_controller(600.0, math.inf), 1 / 800, "c"),
                  Scenario(ForceController(A=[[-50.0, 0.0], [1.0, -3000.0]], B=[50.0, 0.0],
-                                          C=[1e5, 2e5], D=1e5), 1 / 300, "d")]
+                                          C=[1e5, 2e5], D=1e5), 1 / 300, "d"),
+                 Scenario(pd_controller(400.0, math.inf), 5e-5, "e")]
     opt = SimulationOptions(t_end_s=1.5, t_metric_start_s=0.5)
     batch = simulate(scenarios, options=opt)
-    for i, s in enumerate(scenarios):
-        single = simulate([s], options=opt)
-        for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_force_N"):
-            np.testing.assert_allclose(getattr(batch, key)[i], getattr(single, key)[0],
-                                       rtol=1e-9, err_msg=f"{key} of {s.label}")
-        assert batch.status[i] == single.status[0]
+    for order in (scenarios, scenarios[::-1]):
+        other = simulate(order, options=opt)
+        j = {s.label: i for i, s in enumerate(order)}
+        for i, s in enumerate(scenarios):
+            single = simulate([s], options=opt)
+            for res, k in ((single, 0), (other, j[s.label])):
+                for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m",
+                            "max_force_N", "deviation_N", "dt_used_s"):
+                    np.testing.assert_array_equal(getattr(batch, key)[i], getattr(res, key)[k],
+                                                  err_msg=f"{key} of {s.label}")
+                np.testing.assert_array_equal(batch.final_state[i, :6 + s.controller.order],
+                                              res.final_state[k, :6 + s.controller.order])
+                assert batch.status[i] == res.status[k]
 
 
 def _final_error(ctrl, dts, t_end=0.3):
@@ -84,6 +94,58 @@ def test_rms_agrees_with_solve_ivp(scenario):
         assert getattr(res, key)[0] == pytest.approx(ref[key], rel=1e-3), key
 
 
+def test_fast_drive_lag_is_stable_and_accurate_at_the_default_step():
+    """τ_m = 5·10⁻⁵ s: RK4 on the drive lag alone would need dt/τ_m < 2.8; the step is
+    refined to dt/2 for this scenario only, and agrees with dt = 10⁻⁵ s."""
+    sc = [Scenario(pd_controller(400.0, math.inf), 5e-5)]
+    res = simulate(sc)
+    fine = simulate(sc, options=SimulationOptions(dt_s=1e-5))
+    assert list(res.status) == ["stable"] and list(fine.status) == ["stable"]
+    assert res.dt_s == 2e-4 and res.dt_used_s[0] == pytest.approx(1e-4, rel=1e-12)
+    for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m"):
+        assert getattr(res, key)[0] == pytest.approx(getattr(fine, key)[0], rel=1e-4), key
+
+
+def test_hopeless_step_counts_are_refused():
+    with pytest.raises(ValueError, match="tau_m_s"):
+        simulate([Scenario(pd_controller(400.0, math.inf), 1e-12)])
+    with pytest.raises(ValueError, match="dt_s"):
+        simulate([Scenario(pd_controller(400.0, math.inf), 1 / 400)],
+                 options=SimulationOptions(t_end_s=2.0, dt_s=1e-8))
+
+
+@pytest.mark.parametrize("delta", [1e6, 1e9, 1e12, 1e15])
+def test_large_delta_tends_to_the_ideal_pd(delta):
+    """The tame PD k_p + k_d δ s/(s+δ) tends to k_p + k_d s as δ → ∞ (relative O(ω0/δ));
+    the realisation (k_p + k_d δ) e − k_d δ z cancels catastrophically for large δ and is
+    simulated in its rate-input form, so the RMS errors converge to the ideal PD's."""
+    ideal = simulate([Scenario(pd_controller(400.0, math.inf), 1 / 400)])
+    tame = simulate([Scenario(pd_controller(400.0, delta), 1 / 400)])
+    assert list(tame.status) == ["stable"]
+    for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m"):
+        assert getattr(tame, key)[0] == pytest.approx(getattr(ideal, key)[0],
+                                                      rel=1e-3 + 10 * 400.0 / delta), key
+
+
+def test_overflowing_controller_is_refused():
+    with pytest.raises(ValueError, match="coefficient"):
+        simulate([Scenario(pd_controller(400.0, 1e300), 1 / 400)])
+
+
+def test_integrator_failure_is_not_reported_as_divergence():
+    """Design model (no lag) with ideal PD at ω0 = 2·10⁴ rad/s: the loop ë = −k_p e − k_d ė
+    is stable for every ω0, but its double pole −ω0 is outside RK4's region at dt = 2·10⁻⁴
+    (ω0 dt = 4 > 2.785). The run is reported unresolved, not diverged; at dt/4 it is stable."""
+    sc = [Scenario(pd_controller(2e4, math.inf), None)]
+    opt = dict(t_end_s=0.2, t_metric_start_s=0.1)
+    res = simulate(sc, options=SimulationOptions(**opt))
+    assert list(res.status) == ["unresolved"]
+    assert not res.divergence_confirmed[0]
+    assert list(simulate(sc, options=SimulationOptions(dt_s=5e-5, **opt)).status) == ["stable"]
+    raw = simulate(sc, options=SimulationOptions(refine_divergence=False, **opt))
+    assert list(raw.status) == ["diverged"]
+
+
 def test_divergence_is_reported_and_does_not_poison_the_batch():
     stable = Scenario(pd_controller(400.0, 1e5), 1 / 400)
     unstable = Scenario(pd_controller(3000.0, 1e6), 1 / 200)
@@ -94,7 +156,8 @@ def test_divergence_is_reported_and_does_not_poison_the_batch():
     assert 0 < both.diverged_at_s[0] < 1.5 and np.isnan(both.diverged_at_s[1])
     assert np.isnan(both.rms_force_N[0]) and np.isnan(both.rms_position_m[0])
     assert both.row(0)["rms_force_N"] is None
-    np.testing.assert_allclose(both.rms_force_N[1], alone.rms_force_N[0], rtol=1e-12)
+    np.testing.assert_array_equal(both.rms_force_N[1], alone.rms_force_N[0])
+    assert both.divergence_confirmed[0]
 
 
 def test_contact_loss_is_detected():

@@ -53,3 +53,25 @@ def test_local_process_pool_and_dask_give_identical_results(tmp_path):
 def test_bad_scheduler_type():
     with pytest.raises(TypeError, match="scheduler"):
         run_sweep(SPECS[:1], scheduler=42, progress=False)
+
+
+def test_mixed_controller_orders_are_batch_independent_bitwise():
+    """PD (order 1), H∞ and H2 (higher orders) in one batch, alone, and in chunks of other
+    sizes: every row has the same bits (padding to the largest order is an exact no-op)."""
+    pytest.importorskip("rtverify.design")
+    from rtverify.study import ScenarioSpec
+    opts = dict(t_end_s=2.0, dt_s=2e-4, t_metric_start_s=1.0)     # the paper's horizon
+    specs = [ScenarioSpec(kind, w, t, **opts) for kind in ("pd", "hinf", "h2")
+             for w in (400.0, 800.0) for t in (1 / 800, 1 / 400)]
+    specs.append(ScenarioSpec("pd", 400.0, 1 / 400, options=(("delta_rad_s", 4e5),), **opts))
+    keys = [s.key() for s in specs]
+    together = pd.DataFrame(evaluate_chunk(Chunk(tuple(keys), tuple(specs))))
+    alone = pd.DataFrame([evaluate_chunk(Chunk((k,), (s,)))[0] for k, s in zip(keys, specs)])
+    assert set(together["controller_order"]) >= {1, 3}     # orders really differ
+    pd.testing.assert_frame_equal(together, alone, check_exact=True)
+    reversed_ = pd.DataFrame(evaluate_chunk(Chunk(tuple(keys[::-1]), tuple(specs[::-1]))))
+    pd.testing.assert_frame_equal(together, reversed_.iloc[::-1].reset_index(drop=True),
+                                  check_exact=True)
+    a = run_sweep(specs, jobs=1, progress=False, chunk_size=5)
+    b = run_sweep(specs, jobs=1, progress=False, chunk_size=12)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
