@@ -8,10 +8,11 @@ names the argument.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
+
+from rtverify import _io
 
 __all__ = ["main"]
 
@@ -59,22 +60,9 @@ def _finite(name: str):
 
 def _emit(args, payload: dict, lines: list[str]) -> None:
     if args.json:
-        print(json.dumps(payload, allow_nan=False, default=_json_default))
+        print(_io.dumps(payload, allow_nan=False))
     else:
         print("\n".join(lines))
-
-
-def _json_default(obj):
-    import numpy as np
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def _json_float(x):
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
 
 
 def _study_params(args):
@@ -87,7 +75,7 @@ def _study_params(args):
 
 def _force_controller(kind: str, omega0: float, delta):
     """The per-axis force controller of ``kind`` designed at ``omega0`` (rtverify.design)."""
-    from rtverify.closedloop import pd_controller
+    from rtverify.controller import pd_controller
     from rtverify.design import design_controller
     if kind == "pd" and delta is not None:     # any δ, including ∞ (the ideal PD)
         return pd_controller(omega0, delta), None
@@ -130,7 +118,7 @@ def cmd_simulate(args) -> int:
                "max_force_N")
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
-        "delta_rad_s": _json_float(args.delta), "ideal_derivative": args.delta == math.inf,
+        "delta_rad_s": _io.finite_or_none(args.delta), "ideal_derivative": args.delta == math.inf,
         "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
         "dt_s": res.dt_s, "order": ctrl.order, "stable": stable, "status": status,
         "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
@@ -168,12 +156,12 @@ def cmd_design(args) -> int:
     K = res.controller
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "order": int(res.order),
-        "dimension": int(res.dimension), "rho": _json_float(res.rho),
-        "bandwidth_rad_s": _json_float(res.bandwidth_rad_s),
-        "achieved_norm": _json_float(getattr(res, "achieved_norm", None)),
+        "dimension": int(res.dimension), "rho": _io.finite_or_none(res.rho),
+        "bandwidth_rad_s": _io.finite_or_none(res.bandwidth_rad_s),
+        "achieved_norm": _io.finite_or_none(getattr(res, "achieved_norm", None)),
         "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
         "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
-        "wall_s": _json_float(getattr(res, "wall_s", None)),
+        "wall_s": _io.finite_or_none(getattr(res, "wall_s", None)),
     }
     lines = [f"{args.controller} design at omega0 = {args.omega0:g} rad/s: order {res.order} "
              f"per axis (dimension {res.dimension}), rho = {res.rho}, "
@@ -182,15 +170,52 @@ def cmd_design(args) -> int:
     return 0
 
 
-def cmd_certify(args) -> int:
+def cmd_certify_file(args) -> int:
+    """``certify --controller-file``: the decided answer over τ_m × all configurations."""
+    from rtverify.certify import DEFAULT_TAU_RANGE_S, certify_loop, load_controller_file
+
+    if args.controller is not None or args.omega0 is not None:
+        raise UsageError("argument --controller-file: not allowed with --controller/--omega0")
     try:
-        from rtverify.certify import certify_margin
-    except ImportError:
-        raise UsageError("argument command: 'certify' is not yet available") from None
+        K = load_controller_file(args.controller_file)
+    except ValueError as exc:
+        raise UsageError(f"argument --controller-file: {exc}") from None
+    rng = tuple(args.tau_m_range) if args.tau_m_range else DEFAULT_TAU_RANGE_S
+    if rng[0] > rng[1]:
+        raise UsageError(f"argument --tau-m-range: LO must be <= HI, got {rng[0]:g} {rng[1]:g}")
+    res = certify_loop(K, rng)
+    d = res.as_dict()
+    payload = {"status": d["status"], "tau_m_range_s": d["tau_m_range_s"],
+               "tau_max_s": d["tau_max_s"], "tau_max_status": d["tau_max_status"],
+               "routes": d["routes"], "witness": d["witness"], "reason": d["reason"],
+               "kappa_range_1_s2": d["kappa_range_1_s2"],
+               "kappa_rate_1_s3": d["kappa_rate_1_s3"], "order": int(K.order),
+               "wall_s": d["wall_s"]}
+    lines = [f"controller file (order {K.order}) over tau_m in [{rng[0]:.6g}, {rng[1]:.6g}] s "
+             f"and all configurations: {res.status.upper()}",
+             f"  frozen worst-configuration margin tau_max = {res.tau_max_s:.6g} s "
+             f"({res.tau_max_status})"]
+    for name, r in res.routes.items():
+        lines.append(f"  route {name}: {r['status']}")
+    if res.reason:
+        lines.append(f"  reason: {res.reason}")
+    _emit(args, payload, lines)
+    return 0
+
+
+def cmd_certify(args) -> int:
+    if args.controller_file is not None:
+        return cmd_certify_file(args)
+    if args.controller is None or args.omega0 is None:
+        raise UsageError("argument --controller: --controller and --omega0 are required "
+                         "(or give --controller-file)")
+    if args.tau_m_range is not None:
+        raise UsageError("argument --tau-m-range: only with --controller-file")
+    from rtverify.certify import certify_margin
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
-               "delta_rad_s": _json_float(args.delta), "tau_max_s": _json_float(res.tau_max_s),
-               "crossing_rad_s": _json_float(getattr(res, "crossing_rad_s", None)),
+               "delta_rad_s": _io.finite_or_none(args.delta), "tau_max_s": _io.finite_or_none(res.tau_max_s),
+               "crossing_rad_s": _io.finite_or_none(getattr(res, "crossing_rad_s", None)),
                "certified": bool(res.certified), "method": str(res.method),
                "status": str(getattr(res, "status", ""))}
     lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s: tau_max = "
@@ -209,8 +234,8 @@ def cmd_limit(args) -> int:
     keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
             "omega0_max_floquet_rad_s")
     payload = {"controller": args.controller, "tau_m_s": args.tau_m,
-               "delta_rad_s": _json_float(args.delta),
-               **{k: _json_float(getattr(res, k, None)) for k in keys}}
+               "delta_rad_s": _io.finite_or_none(args.delta),
+               **{k: _io.finite_or_none(getattr(res, k, None)) for k in keys}}
     lines = [f"{args.controller} at tau_m = {args.tau_m:g} s:"] + [
         f"  {k} = {payload[k]}" for k in keys]
     _emit(args, payload, lines)
@@ -219,7 +244,7 @@ def cmd_limit(args) -> int:
 
 def cmd_reproduce(args) -> int:
     try:
-        from rtverify.study import reproduce
+        from rtverify.pipeline import reproduce
     except ImportError:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
     if args.jobs is not None and args.jobs < 1:
@@ -239,12 +264,12 @@ def cmd_reproduce(args) -> int:
 
 def cmd_refute(args) -> int:
     try:
-        from rtverify.study import refute
+        from rtverify.pipeline import refute
     except ImportError:
         raise UsageError("argument command: 'refute' is not yet available") from None
     summary = refute(args.out, jobs=args.jobs)
     payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
-    _emit(args, payload, [json.dumps(payload, indent=2, default=_json_default)])
+    _emit(args, payload, [_io.dumps(payload, indent=2)])
     return 0
 
 
@@ -279,10 +304,22 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
     d.set_defaults(func=cmd_design)
 
-    c = sub.add_parser("certify", help="certified drive-lag margin tau_max")
-    common(c)
-    c.add_argument("--omega0", required=True, type=_positive("--omega0"))
-    c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    c = sub.add_parser("certify", help="certified drive-lag margin tau_max, or the decided "
+                                       "robust-stability answer for a controller file")
+    c.add_argument("--controller", choices=CONTROLLERS, default=None,
+                   help="force controller kind (with --omega0)")
+    c.add_argument("--controller-file", default=None, metavar="PATH",
+                   help='JSON {"A","B","C","D"} of any SISO force controller (e_F in N -> v, '
+                        "SI units); decides certified / unstable / not_certified over the "
+                        "tau_m range and all configurations")
+    c.add_argument("--tau-m-range", nargs=2, type=_positive("--tau-m-range"), default=None,
+                   metavar=("LO", "HI"), help="drive time-constant range (s), default "
+                                              "1/800 1/200 (with --controller-file)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_argument("--omega0", type=_positive("--omega0"), default=None,
+                   help="design frequency (rad/s), with --controller")
+    c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
+                   help="tame-differentiator pole of the PD (rad/s)")
     c.set_defaults(func=cmd_certify)
 
     lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant")
