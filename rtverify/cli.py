@@ -249,8 +249,14 @@ def cmd_reproduce(args) -> int:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
-    result = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler,
-                       progress=not args.json)
+    from rtverify.study._executors import SchedulerError, executor_slots
+    try:
+        if args.scheduler is not None:     # fail fast (a few seconds), before any work
+            executor_slots(None, args.scheduler)
+        result = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler,
+                           progress=not args.json)
+    except SchedulerError as exc:
+        raise UsageError(f"argument --scheduler: {exc}") from None
     payload = result.summary()
     report = payload.get("report") or {}
     lines = [f"reproduced the study into {payload['out_dir']} in {payload['total_s']:.1f} s "

@@ -3,16 +3,34 @@
 All three call the same pure function on the same chunks, and a scenario's numbers do not
 depend on which other scenarios share its batch (the simulation is elementwise across the
 batch; tested), so the results are identical whichever executor ran them.
+
+Shutdown. Local workers die with their parent: each worker runs a watchdog thread that
+waits on the parent's process sentinel and exits the worker when the parent is gone, even
+after SIGKILL (no orphaned workers; the resource tracker then sees its pipe close and exits
+too). An interrupted map terminates its workers. A Dask scheduler address is checked for
+its form before connecting, and the connection times out after ``SCHEDULER_TIMEOUT_S``;
+both failures raise ``SchedulerError`` (a ValueError) at once.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable, Iterator, Sequence
 
-__all__ = ["default_jobs", "executor_slots", "map_unordered"]
+__all__ = ["default_jobs", "executor_slots", "map_unordered", "SchedulerError",
+           "SCHEDULER_TIMEOUT_S"]
+
+#: Seconds allowed to connect to a Dask scheduler.
+SCHEDULER_TIMEOUT_S = 3.0
+
+
+class SchedulerError(ValueError):
+    """The Dask scheduler address is malformed or the scheduler cannot be reached."""
 
 
 def default_jobs() -> int:
@@ -23,21 +41,59 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _limit_threads(n_threads: int) -> None:
-    """Worker initializer: share the cores between the worker processes.
+def _exit_with_parent(parent_pid: int) -> None:
+    """Block until the parent process is gone, then end this worker at once."""
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        try:
+            multiprocessing.connection.wait([parent.sentinel])
+        except (OSError, ValueError):  # pragma: no cover - sentinel unavailable: poll
+            pass
+    while os.getppid() == parent_pid:
+        time.sleep(0.5)
+    os._exit(3)
+
+
+def _limit_threads(n_threads: int, parent_pid: int | None = None) -> None:
+    """Worker initializer: share the cores between the worker processes; die with the parent.
 
     Sets the thread count of numba's parallel kernel (the simulator runs its scenarios in
-    parallel threads) and of BLAS/OpenMP before they are imported in the worker.
+    parallel threads) and of BLAS/OpenMP before they are imported in the worker, and starts
+    the watchdog thread that ends the worker when ``parent_pid`` is gone.
     """
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                 "MKL_NUM_THREADS"):
         os.environ[var] = str(n_threads)
+    if parent_pid is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
+                         name="rtverify-parent-watchdog").start()
+
+
+def _check_address(address: str) -> None:
+    """Raise SchedulerError unless ``address`` reads like ``tcp://host:port``."""
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+    try:
+        scheme, loc = parse_address(address, strict=True)
+        if scheme in ("tcp", "tls", "ws", "wss", "ucx"):
+            host, port = parse_host_port(loc)
+            if not host or not 0 < int(port) < 65536:
+                raise ValueError(address)
+    except (ValueError, TypeError):
+        raise SchedulerError(f"`scheduler` must be a Dask scheduler address like "
+                             f"tcp://host:8786, got {address!r}") from None
 
 
 def _client(scheduler):
     from dask.distributed import Client
     if isinstance(scheduler, str):
-        return Client(scheduler, set_as_default=False), True
+        _check_address(scheduler)
+        try:
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler!r} "
+                                 f"within {SCHEDULER_TIMEOUT_S:g} s ({exc})") from None
+        return client, True
     if isinstance(scheduler, Client):
         return scheduler, False
     raise TypeError("`scheduler` must be a Dask scheduler address (str) or a "
@@ -98,7 +154,7 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
     workers = min(jobs, len(items))
     threads = max(1, default_jobs() // workers)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
-                               initargs=(threads,))
+                               initargs=(threads, os.getpid()))
     finished = False
     try:
         pending = {pool.submit(fn, it, *args): i for i, it in enumerate(items)}
