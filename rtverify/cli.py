@@ -243,16 +243,19 @@ def cmd_limit(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
+    from rtverify._scheduler import SchedulerError, connect_scheduler
+    if args.scheduler is not None:     # fail fast (a few seconds), before any import or work
+        try:
+            connect_scheduler(args.scheduler).close()
+        except SchedulerError as exc:
+            raise UsageError(f"argument --scheduler: {exc}") from None
     try:
         from rtverify.pipeline import reproduce
     except ImportError:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
-    from rtverify.study._executors import SchedulerError, executor_slots
     try:
-        if args.scheduler is not None:     # fail fast (a few seconds), before any work
-            executor_slots(None, args.scheduler)
         result = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler,
                            progress=not args.json)
     except SchedulerError as exc:

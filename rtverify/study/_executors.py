@@ -22,15 +22,12 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable, Iterator, Sequence
 
+from rtverify._scheduler import SCHEDULER_TIMEOUT_S, SchedulerError, connect_scheduler
+
 __all__ = ["default_jobs", "executor_slots", "map_unordered", "SchedulerError",
            "SCHEDULER_TIMEOUT_S"]
 
-#: Seconds allowed to connect to a Dask scheduler.
-SCHEDULER_TIMEOUT_S = 3.0
 
-
-class SchedulerError(ValueError):
-    """The Dask scheduler address is malformed or the scheduler cannot be reached."""
 
 
 def default_jobs() -> int:
@@ -69,31 +66,10 @@ def _limit_threads(n_threads: int, parent_pid: int | None = None) -> None:
                          name="rtverify-parent-watchdog").start()
 
 
-def _check_address(address: str) -> None:
-    """Raise SchedulerError unless ``address`` reads like ``tcp://host:port``."""
-    from distributed.comm import parse_address
-    from distributed.comm.addressing import parse_host_port
-    try:
-        scheme, loc = parse_address(address, strict=True)
-        if scheme in ("tcp", "tls", "ws", "wss", "ucx"):
-            host, port = parse_host_port(loc)
-            if not host or not 0 < int(port) < 65536:
-                raise ValueError(address)
-    except (ValueError, TypeError):
-        raise SchedulerError(f"`scheduler` must be a Dask scheduler address like "
-                             f"tcp://host:8786, got {address!r}") from None
-
-
 def _client(scheduler):
     from dask.distributed import Client
     if isinstance(scheduler, str):
-        _check_address(scheduler)
-        try:
-            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler!r} "
-                                 f"within {SCHEDULER_TIMEOUT_S:g} s ({exc})") from None
-        return client, True
+        return connect_scheduler(scheduler), True
     if isinstance(scheduler, Client):
         return scheduler, False
     raise TypeError("`scheduler` must be a Dask scheduler address (str) or a "
