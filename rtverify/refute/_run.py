@@ -571,8 +571,10 @@ def _summary(S: _Setup, members_df, ranking, ranking_bw, v, v_bw, cap, dist) -> 
         "criterion": {
             "tau_interval_s": [S.tau_lo, S.tau_hi], "tau_grid_s": list(S.grid),
             "kappa_interval_1_s2": list(S.kappa), "kappa_rate_1_s3": S.rate,
-            "analytic": "certified lag margin tau_max > tau_hi (exact Sturm/Routh)",
-            "lmi": "parameter-dependent Lyapunov certificate, verified without the solver",
+            "analytic": "every frozen (tau_m, kappa) of the box Hurwitz (edge theorem, exact "
+                        "resultant/Sturm/Routh)",
+            "lmi": "rate-bounded parameter-dependent Lyapunov certificate, every LMI "
+                   "re-checked in exact arithmetic",
             "simulation": "stable, contact kept, converged at dt/2 within "
                           f"{CONVERGENCE_RTOL:g} relative",
             "rank_on": "worst-case RMS normal force error over the tau grid",
@@ -682,6 +684,11 @@ def _member_row(m: Member, cert: dict | None) -> dict:
             "analytic_reason": c.get("analytic_reason", ""),
             "margin_status": c.get("margin_status", ""),
             "lmi_status": c.get("lmi_status", "not_run"), "lmi_ok": bool(c.get("lmi_ok", False)),
+            "lmi_route": c.get("lmi_route", ""),
+            "robust_status": c.get("robust_status", "not_run"),
+            "robust_reason": c.get("robust_reason", ""),
+            "witness_tau_m_s": c.get("witness_tau_m_s", math.nan),
+            "witness_kappa_1_s2": c.get("witness_kappa_1_s2", math.nan),
             "bandwidth_rad_s": c.get("bandwidth_rad_s", math.nan),
             "eig_sweep_max_re_1_s": c.get("eig_sweep_max_re_1_s", math.nan)}
 

@@ -112,8 +112,9 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
     lo, hi = summary["criterion"]["tau_interval_s"]
     body = ["\\begin{table}[htbp]", "\\centering", "\\small",
             "\\caption{Refutation study: qualified designs (certified stable for every "
-            f"$\\tau_m \\in [{lo * 1e3:.2f}, {hi * 1e3:.2f}]$\\,ms by the analytic lag margin "
-            "and the LMI, simulated stable and step-converged on the $\\tau_m$ grid), best member "
+            f"$\\tau_m \\in [{lo * 1e3:.2f}, {hi * 1e3:.2f}]$\\,ms and every configuration: "
+            "frozen loops by the exact edge-theorem certificate, the rate-bounded configuration "
+            "variation by an exactly verified Lyapunov certificate; simulated stable and step-converged on the $\\tau_m$ grid), best member "
             "per candidate, ranked by the worst-case RMS normal force error over the grid. "
             "Order per axis; $\\omega_b$ the bandwidth of $K/(s^2+K)$.}",
             "\\label{tab:refute}",
@@ -121,7 +122,7 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
             "\\begin{tabular}{rllrrrrr}", "\\toprule",
             "& design & parameters & order & RMS force [N] & RMS pos. [\\textmu m] & "
             "$\\tau_{\\max}$ [ms] & $\\omega_b$ [rad/s] \\\\", "\\midrule",
-            "\\multicolumn{8}{l}{\\emph{criterion of issue 7}} \\\\"]
+            "\\multicolumn{8}{l}{\\emph{the certified criterion}} \\\\"]
     body += block(ranking)
     if cap is not None:
         body += ["\\midrule", "\\multicolumn{8}{l}{\\emph{same criterion, bandwidth "

@@ -187,16 +187,17 @@ def test_small_study_order_invariant_and_cached(small_runs):
 def test_failed_certificate_excludes_best_rms_in_study(tmp_path, monkeypatch):
     import rtverify.certify as cert
 
-    real = cert.robust_stability_lmi
+    real = cert.certify_loop
 
     def fake(controller, *a, **k):
         r = real(controller, *a, **k)
         if controller.D > 450.0**2 + 2 * 450.0 * 1e6 - 1:      # the ω0 = 450 PD
             import dataclasses
-            return dataclasses.replace(r, status="not_certified")
+            routes = dict(r.routes, lmi_rate={"status": "not_certified"})
+            return dataclasses.replace(r, status="not_certified", routes=routes)
         return r
 
-    monkeypatch.setattr(cert, "robust_stability_lmi", fake)
+    monkeypatch.setattr(cert, "certify_loop", fake)
     cands = [_pd_cand("a_pd300", 300.0, True), _pd_cand("b_pd450", 450.0, False)]
     s = refute(tmp_path, candidates=cands, tau_grid_s=GRID, sim_options=SHORT, jobs=1,
                progress=False, convergence_check=False, cache=False, write=False)
