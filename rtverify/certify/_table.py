@@ -121,7 +121,8 @@ def stability_table(kinds=("pd", "hinf", "h2"), taus_s=PAPER_TAUS_S, *,
     workers : int
         Processes for the LMI and simulation columns (1: everything in this process).
     sim_grid : int
-        ω0 points per case in the single simulation batch, over [0.97, 1.06] × Floquet limit.
+        ω0 points per case in the single simulation batch, over [0.985, 1.015] × Floquet limit
+        (0.2 % spacing with the default 16; a simulated limit outside gives NaN or the top).
     verbose : bool
         Print stage timings.
 
@@ -160,8 +161,8 @@ def stability_table(kinds=("pd", "hinf", "h2"), taus_s=PAPER_TAUS_S, *,
         sim_f = None
         if simulate:
             sim_cases = [{"kind": k, "tau_m_s": t,
-                          "bracket": (0.963 * f if np.isfinite(f) else 0.9 * a,
-                                      1.06 * f if np.isfinite(f) else 1.3 * a)}
+                          "bracket": (0.985 * f if np.isfinite(f) else 0.9 * a,
+                                      1.015 * f if np.isfinite(f) else 1.3 * a)}
                          for (k, t), a, f in zip(cases, an, fl)]
             t2 = time.perf_counter()
             if pool:

@@ -524,13 +524,14 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     confirmed = None
     if opt.refine_divergence:
         confirmed = np.ones(N, dtype=bool)
-        for i in np.flatnonzero(~np.isnan(diverged_at)):
-            m = int(factors[i]) * REFINE_FACTOR
-            fine = _run(scenarios[i:i + 1], params, opt, h / m, n_steps * m, 0)
-            if np.isnan(fine["diverged_at"][0]):
-                confirmed[i] = False
-            else:
-                diverged_at[i] = fine["diverged_at"][0]
+        bad = np.flatnonzero(~np.isnan(diverged_at))
+        for m in sorted(set(factors[bad].tolist())):   # one batch per step factor
+            idx = bad[factors[bad] == m]
+            mm = int(m) * REFINE_FACTOR
+            fine = _run(tuple(scenarios[i] for i in idx), params, opt, h / mm, n_steps * mm, 0)
+            t_fine = fine["diverged_at"]
+            confirmed[idx] = ~np.isnan(t_fine)
+            diverged_at[idx] = np.where(np.isnan(t_fine), diverged_at[idx], t_fine)
     alive = np.isnan(diverged_at)
     acc = out["metrics"][:, :3].T
     mx = out["metrics"][:, 3:].T
