@@ -109,10 +109,6 @@ def cmd_simulate(args) -> int:
     row = res.row(0)
     # the one instability rule: SimulationResult.classify (diverged, contact lost, growing)
     status = row["status"]
-    if status == "unresolved":
-        raise UsageError(f"argument --dt: the run diverges at dt = {res.dt_s:g} s but not at "
-                         f"dt/4: the step is outside the integrator's stability region for "
-                         f"this loop; use --dt {res.dt_s / 4:g} or smaller")
     stable = status == "stable"
     metrics = ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_position_m",
                "max_force_N")

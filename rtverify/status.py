@@ -16,11 +16,8 @@ Simulation outcomes (one per scenario, decided by ``SimulationResult.classify``)
     Bounded over the horizon, contact kept, but the deviation from periodicity grows from
     one task period to the next (an unstable periodic orbit, not yet diverged).
 ``diverged``
-    Non-finite state or an error beyond the divergence thresholds, confirmed on a refined
-    step (the integrator did not cause it).
-``unresolved``
-    The run diverged at the requested step but not at a quarter of it: the step, not the
-    loop, failed. No stability verdict is given.
+    Non-finite state or an error beyond the divergence thresholds, at the step and again at a
+    quarter of it (the integrator did not cause it).
 
 Certification outcomes:
 
@@ -50,7 +47,6 @@ class Status(str, Enum):
     CONTACT_LOST = "contact_lost"
     GROWING = "growing"
     DIVERGED = "diverged"
-    UNRESOLVED = "unresolved"
     # certification
     CERTIFIED = "certified"
     UNSTABLE = "unstable"
@@ -69,8 +65,7 @@ class Status(str, Enum):
 
 
 #: Every status a simulated scenario can have.
-SIMULATION_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING, Status.DIVERGED,
-                       Status.UNRESOLVED)
+SIMULATION_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING, Status.DIVERGED)
 #: Simulated statuses whose run stayed bounded over the horizon (its RMS values exist).
 BOUNDED_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING)
 #: Every status a certification can have.

@@ -70,8 +70,8 @@ class SimulationOptions:
         Growth-test floor (N): a deviation from periodicity at or below this counts as
         settled, never as growth (see ``SimulationResult.classify``). Default 1e-3.
     refine_divergence : bool
-        Re-run a diverged scenario at a quarter of the step; ``diverged`` is reported only
-        if it diverges there too, else ``unresolved`` (default True).
+        Re-run a diverged scenario at a quarter of the step and report that run instead;
+        ``diverged`` then means it diverged at both steps (default True).
     """
 
     t_end_s: float = 2.0
@@ -142,9 +142,9 @@ class SimulationResult:
         Growth-test floor of the options (N).
     t_end_s : float
         Horizon (s).
-    divergence_confirmed : ndarray of bool or None
-        For diverged runs: whether the run diverged at a quarter of the step too (None
-        when ``refine_divergence`` was off).
+    refined : ndarray of bool
+        The scenario diverged at its step and its reported result is the re-run at a
+        quarter of that step (``dt_used_s``).
     dt_used_s : ndarray
         Step actually used per scenario (s): ``dt_s`` or ``dt_s``/m for a fast drive lag.
     """
@@ -168,7 +168,7 @@ class SimulationResult:
     late_deviation_N: np.ndarray = field(default=None, repr=False)
     settle_N: float = 1.0e-3
     t_end_s: float = 2.0
-    divergence_confirmed: np.ndarray = field(default=None, repr=False)
+    refined: np.ndarray = field(default=None, repr=False)
     dt_used_s: np.ndarray = field(default=None, repr=False)
 
     @property
@@ -185,9 +185,7 @@ class SimulationResult:
         """The instability rule: one ``rtverify.status.Status`` value per scenario.
 
         * ``diverged``: non-finite state or an error beyond the thresholds of
-          ``SimulationOptions``, confirmed at a quarter of the step;
-        * ``unresolved``: diverged at the step but not at a quarter of it (the integrator
-          failed, no verdict on the loop);
+          ``SimulationOptions``, at the step and again at a quarter of it;
         * ``contact_lost``: bounded, but the penetration reached zero in [0, t_end];
         * ``growing``: the deviation from the 1-periodic steady state grows from one whole
           task period to the next;
@@ -239,8 +237,6 @@ class SimulationResult:
         out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
         out[alive & grow] = Status.GROWING.value
         out[alive & self.contact_lost] = Status.CONTACT_LOST.value
-        if self.divergence_confirmed is not None:
-            out[~alive & ~self.divergence_confirmed] = Status.UNRESOLVED.value
         return np.array(out, dtype=str)
 
     def row(self, i: int) -> dict:
@@ -416,6 +412,18 @@ def _step_factor(h: float, tau_m_s: float | None) -> int:
     return max(1, int(math.ceil(h / (LAG_STEP_BOUND * tau_m_s) - 1e-9)))
 
 
+def _scatter(out, idx, o):
+    """Write the kernel outputs ``o`` of the scenarios ``idx`` into the batch arrays ``out``."""
+    for k in ("rec_et", "rec_eF", "rec_x"):
+        out[k][:, idx] = o[k]
+    for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
+        out[k][idx] = o[k]
+    out["final"][idx] = 0.0
+    out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
+    out["deviation"][idx] = np.nan
+    out["deviation"][np.ix_(idx, np.arange(o["deviation"].shape[1]))] = o["deviation"]
+
+
 def _merge(parts, N, n_ctrl):
     """Scatter per-group kernel outputs (index arrays, outputs) into batch arrays."""
     first = parts[0][1]
@@ -430,12 +438,7 @@ def _merge(parts, N, n_ctrl):
         "late_dev": np.full(N, np.nan), "period": first["period"],
     }
     for idx, o in parts:
-        for k in ("rec_et", "rec_eF", "rec_x"):
-            out[k][:, idx] = o[k]
-        for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
-            out[k][idx] = o[k]
-        out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
-        out["deviation"][np.ix_(idx, np.arange(o["deviation"].shape[1]))] = o["deviation"]
+        _scatter(out, idx, o)
     return out
 
 
@@ -458,10 +461,10 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
       scenario whose τ_m is below ``options.dt_s / 2`` is run at the step h/m with the
       smallest integer m such that h/m ≤ 2 τ_m (same sample times, metric window and
       recording; ``dt_used_s`` reports it). More than 5·10⁷ steps are refused (ValueError);
-    * a scenario that diverges is re-run at a quarter of its step and reported
-      ``diverged`` only if it diverges there too (with the refined divergence time);
-      otherwise its status is ``unresolved``: the step, not the loop, failed (choose a
-      smaller ``dt_s``).
+    * a scenario that diverges is re-run at a quarter of its step, and that run is
+      reported instead (``refined``, ``dt_used_s``): ``diverged`` means it diverged at both
+      steps; a loop that only the coarse step made diverge gets its verdict from the
+      refined run.
 
     Parameters
     ----------
@@ -520,18 +523,18 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         sub = tuple(scenarios[i] for i in idx)
         parts.append((idx, _run(sub, params, opt, h / m, n_steps * m, stride * m)))
     out = _merge(parts, N, n_ctrl)
-    diverged_at = out["diverged_at"]
-    confirmed = None
+    refined = np.zeros(N, dtype=bool)
     if opt.refine_divergence:
-        confirmed = np.ones(N, dtype=bool)
-        bad = np.flatnonzero(~np.isnan(diverged_at))
+        bad = np.flatnonzero(~np.isnan(out["diverged_at"]))
         for m in sorted(set(factors[bad].tolist())):   # one batch per step factor
             idx = bad[factors[bad] == m]
             mm = int(m) * REFINE_FACTOR
-            fine = _run(tuple(scenarios[i] for i in idx), params, opt, h / mm, n_steps * mm, 0)
-            t_fine = fine["diverged_at"]
-            confirmed[idx] = ~np.isnan(t_fine)
-            diverged_at[idx] = np.where(np.isnan(t_fine), diverged_at[idx], t_fine)
+            fine = _run(tuple(scenarios[i] for i in idx), params, opt, h / mm, n_steps * mm,
+                        stride * mm)
+            _scatter(out, idx, fine)
+            factors[idx] = mm
+            refined[idx] = True
+    diverged_at = out["diverged_at"]
     alive = np.isnan(diverged_at)
     acc = out["metrics"][:, :3].T
     mx = out["metrics"][:, 3:].T
@@ -558,7 +561,7 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         final_state=out["final"], trajectories=rec,
         deviation_N=out["deviation"], period_s=out["period"],
         extension_diverged=out["ext_diverged"], late_deviation_N=out["late_dev"], settle_N=opt.settle_N, t_end_s=opt.t_end_s,
-        divergence_confirmed=confirmed, dt_used_s=hs,
+        refined=refined, dt_used_s=hs,
     )
     object.__setattr__(res, "status", res.classify())
     return res

@@ -14,7 +14,7 @@ from typing import Callable
 from rtverify.controller import ForceController, pd_controller
 from rtverify.model import RobotParams, StudyParams
 from rtverify.simulate import Scenario, SimulationOptions, simulate
-from rtverify.status import SIMULATION_STATUSES, Status
+from rtverify.status import SIMULATION_STATUSES
 
 __all__ = ["Chunk", "ControllerUnavailable", "default_controller_factory", "evaluate_chunk",
            "RESULT_COLUMNS", "design_available", "factory_salt", "SIMULATION_LOCK"]
@@ -29,8 +29,8 @@ RESULT_COLUMNS = ("status", "stable", "diverged_at_s", "contact_lost", "controll
 #: when neither OpenMP nor TBB is available, must not be entered concurrently.
 SIMULATION_LOCK = threading.Lock()
 
-#: Statuses of rows that are final and may be cached (a refused step is not final).
-CACHEABLE = tuple(s.value for s in SIMULATION_STATUSES if s is not Status.UNRESOLVED)
+#: Statuses of rows that are final and may be cached.
+CACHEABLE = tuple(s.value for s in SIMULATION_STATUSES)
 
 
 class ControllerUnavailable(RuntimeError):

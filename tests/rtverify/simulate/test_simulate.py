@@ -135,13 +135,16 @@ def test_overflowing_controller_is_refused():
 def test_integrator_failure_is_not_reported_as_divergence():
     """Design model (no lag) with ideal PD at ω0 = 2·10⁴ rad/s: the loop ë = −k_p e − k_d ė
     is stable for every ω0, but its double pole −ω0 is outside RK4's region at dt = 2·10⁻⁴
-    (ω0 dt = 4 > 2.785). The run is reported unresolved, not diverged; at dt/4 it is stable."""
+    (ω0 dt = 4 > 2.785). The coarse run diverges; the reported run is the refined one, stable
+    and equal to a run asked for at dt/4."""
     sc = [Scenario(pd_controller(2e4, math.inf), None)]
     opt = dict(t_end_s=0.2, t_metric_start_s=0.1)
     res = simulate(sc, options=SimulationOptions(**opt))
-    assert list(res.status) == ["unresolved"]
-    assert not res.divergence_confirmed[0]
-    assert list(simulate(sc, options=SimulationOptions(dt_s=5e-5, **opt)).status) == ["stable"]
+    assert list(res.status) == ["stable"] and res.refined[0]
+    assert res.dt_used_s[0] == pytest.approx(5e-5, rel=1e-12)
+    fine = simulate(sc, options=SimulationOptions(dt_s=5e-5, **opt))
+    assert list(fine.status) == ["stable"] and not fine.refined[0]
+    np.testing.assert_array_equal(res.rms_force_N, fine.rms_force_N)
     raw = simulate(sc, options=SimulationOptions(refine_divergence=False, **opt))
     assert list(raw.status) == ["diverged"]
 
@@ -157,7 +160,7 @@ def test_divergence_is_reported_and_does_not_poison_the_batch():
     assert np.isnan(both.rms_force_N[0]) and np.isnan(both.rms_position_m[0])
     assert both.row(0)["rms_force_N"] is None
     np.testing.assert_array_equal(both.rms_force_N[1], alone.rms_force_N[0])
-    assert both.divergence_confirmed[0]
+    assert both.refined[0] and not both.refined[1]
 
 
 def test_contact_loss_is_detected():

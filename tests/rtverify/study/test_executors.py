@@ -75,3 +75,15 @@ def test_mixed_controller_orders_are_batch_independent_bitwise():
     a = run_sweep(specs, jobs=1, progress=False, chunk_size=5)
     b = run_sweep(specs, jobs=1, progress=False, chunk_size=12)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_sweep_rows_use_the_status_vocabulary():
+    """A contact-lost run (the literal δ = 10³ rad/s at ω0 = 400 rad/s) is not called stable
+    in the sweep table; its bounded RMS values are kept."""
+    from rtverify.study import ScenarioSpec
+    specs = [ScenarioSpec("pd", 400.0, 1 / 400, options=(("delta_rad_s", d),))
+             for d in (1e3, 1e5)]
+    df = run_sweep(specs, jobs=1, progress=False)
+    assert list(df["status"]) == ["contact_lost", "stable"]
+    assert list(df["stable"]) == [False, True]
+    assert df["rms_force_N"].notna().all()
