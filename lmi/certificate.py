@@ -7,10 +7,15 @@ must be positive definite.  :meth:`Certificate.verify` re-evaluates every builde
 * in float64 (``exact=False``): ``lambda_min(D F D) >= margin`` with ``D`` the diagonal
   power-of-two congruence that brings ``diag(F)`` to ``[1/2, 2)`` (an exact congruence, so
   the inertia is unchanged), and
-* in exact rational arithmetic (``exact=True``): the data and variable values are converted
-  to :class:`fractions.Fraction` (floats are dyadic rationals, so this is exact), ``F`` is
-  rebuilt exactly, and ``D F D - margin I`` is shown positive definite by fraction-free
-  Gaussian elimination (Bareiss): all leading principal minors are positive (Sylvester).
+* in exact rational arithmetic (``exact=True``): after the float64 check has passed, the
+  data and variable values are converted to :class:`fractions.Fraction` (floats are dyadic
+  rationals, so this is exact), ``F`` is rebuilt exactly, and ``F`` is shown positive
+  definite — the strict inequality the theorems need — by fraction-free Gaussian
+  elimination (Bareiss): all leading principal minors are positive (Sylvester).  The
+  margin is a float64 requirement that absorbs rounding in evaluating ``F``; it is not
+  re-imposed exactly, so every certificate that passes the float check passes the exact
+  one unless the rounding error in ``D F D`` exceeded the margin (then the float check was
+  wrong, and the exact one says so).
 
 Status values: ``"certified"`` (solver reported ``optimal`` *and* the float re-check passed),
 ``"not_certified"`` (values present but the re-check failed, or the solve was only
@@ -314,11 +319,15 @@ class Certificate:
         Parameters
         ----------
         exact : bool
-            If True, additionally prove ``D F D - margin I > 0`` in exact rational arithmetic
-            (only for LMIs of size up to :data:`EXACT_MAX_SIZE`; larger ones raise
-            ``ValueError``).
+            If True, after the float64 check (with ``margin``) additionally prove ``F > 0``
+            in exact rational arithmetic (only for LMIs of size up to
+            :data:`EXACT_MAX_SIZE`; larger ones raise ``ValueError``).  The exact proof is of
+            the strict inequality itself; the margin only guards the float64 check against
+            rounding, so exact verification accepts whatever the float check accepts
+            unless rounding in evaluating ``D F D`` exceeded the margin.
         margin : float, optional
-            Margin on ``lambda_min(D F D)``; default: the certificate's ``margin``.
+            Margin on the float64 ``lambda_min(D F D)``; default: the certificate's
+            ``margin``.
 
         Returns
         -------
@@ -335,17 +344,18 @@ class Certificate:
         except (ValueError, FloatingPointError) as err:
             return Verification(False, exact, margin, {}, ("<evaluation>",), str(err))
         mins, failed = {}, []
-        exps = {}
         for name, F in Ff.items():
             if not np.all(np.isfinite(F)):
                 mins[name] = float("nan")
                 failed.append(name)
                 continue
             e = _pow2_scaling(F)
-            exps[name] = e
             Fs = _apply_pow2(F, e, False)
             Fs = 0.5 * (Fs + Fs.T)
-            lam = float(np.linalg.eigvalsh(Fs)[0]) if Fs.size else float("inf")
+            try:
+                lam = float(np.linalg.eigvalsh(Fs)[0]) if Fs.size else float("inf")
+            except np.linalg.LinAlgError:
+                lam = float("nan")
             mins[name] = lam
             if not lam >= margin:
                 failed.append(name)
@@ -355,12 +365,9 @@ class Certificate:
                 raise ValueError(f"exact verification limited to size {EXACT_MAX_SIZE}; "
                                  f"LMIs {big} are larger")
             Fe = self.matrices(exact=True)
-            m = Fraction(margin)
             for name, F in Fe.items():
-                Fs = _apply_pow2(F, exps[name], True)
-                Fm = Fs - m * exact_xp.eye(Fs.shape[0])
                 try:
-                    ok, _ = is_positive_definite_exact(Fm)
+                    ok, _ = is_positive_definite_exact(F)
                 except ValueError:
                     ok = False
                 if not ok:

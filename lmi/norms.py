@@ -46,7 +46,9 @@ class NormResult:
     Attributes
     ----------
     value : float or None
-        The norm (for LMI methods: the certified upper bound); ``None`` if not obtained.
+        The norm.  For the LMI methods: the certified upper bound, and ``None`` whenever the
+        status is not ``"certified"`` (an uncertified number is never reported as a value;
+        see ``estimate``).  For the direct methods: the computed norm.
     status : str
         ``"computed"`` for the direct methods (Hamiltonian, Gramian); for LMI methods the
         certificate status (``"certified"``, ``"not_certified"``, ``"solver_failed"``,
@@ -56,11 +58,21 @@ class NormResult:
     certificate : Certificate or None
         LMI certificate (``None`` for direct methods).
     bounds : tuple of float
-        ``(lower, upper)`` bracket when known (Hamiltonian), else ``(value, value)``.
+        ``(lower, upper)``.  Hamiltonian: ``lower`` is ``σ̄(G(jω))`` at the peak frequency
+        found (a lower bound up to float64 evaluation error), ``upper`` the level at which
+        the last Hamiltonian had no imaginary eigenvalue (a float estimate).  H∞ LMI:
+        ``(Hamiltonian lower bound, certified bound)``.  H2: ``(Gramian value, certified
+        bound)``.  ``nan`` where unknown.
     peak_frequency : float or None
         Frequency (rad/s) where the peak gain was found (Hamiltonian method).
     info : Mapping[str, Any]
-        Timing and scaling details.
+        Timing and scaling details; ``info["reason"]`` says why a result is not certified.
+    estimate : float or None
+        Best float64 estimate of the norm, *not verified* (LMI methods: the Hamiltonian or
+        Gramian value; direct methods: the value itself).
+    rel_gap : float
+        Achieved tightness of a certified bound: ``value / estimate - 1`` (``nan`` when not
+        certified).  The requested ``rtol`` is a target; this field is what was reached.
     """
 
     value: float | None
@@ -70,6 +82,8 @@ class NormResult:
     bounds: tuple = (float("nan"), float("nan"))
     peak_frequency: float | None = None
     info: Mapping[str, Any] = field(default_factory=dict)
+    estimate: float | None = None
+    rel_gap: float = float("nan")
 
     @property
     def certified(self) -> bool:
@@ -77,9 +91,40 @@ class NormResult:
         return self.status == "certified"
 
 
+#: Largest magnitude accepted for a state-space entry (products of two entries stay finite).
+MAX_ABS_ENTRY = 1e100
+
+#: Numerical failures of float64 linear algebra, reported as a status, never raised.
+_NUMERIC_ERRORS = (np.linalg.LinAlgError, scipy.linalg.LinAlgError, ArithmeticError,
+                   FloatingPointError)
+
+
 def _ss_data(sys, name="sys"):
+    """``(A, B, C, D)`` as float arrays, after checking that every entry is finite."""
+    if isinstance(sys, control.TransferFunction):
+        for i in range(sys.noutputs):
+            for j in range(sys.ninputs):
+                for what, poly in (("numerator", sys.num[i][j]), ("denominator", sys.den[i][j])):
+                    if not np.all(np.isfinite(np.asarray(poly, dtype=float))):
+                        raise ValueError(f"`{name}` has a non-finite {what} coefficient "
+                                         f"(NaN or inf) in entry ({i}, {j}); coefficients "
+                                         "must be finite")
     S = as_statespace(sys, name)
-    return tuple(np.array(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
+    mats = tuple(np.array(m, dtype=float) for m in (S.A, S.B, S.C, S.D))
+    for label, M in zip("ABCD", mats):
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"`{name}` has non-finite entries (NaN or inf) in {label}; "
+                             "state-space entries must be finite")
+        big = float(np.max(np.abs(M))) if M.size else 0.0
+        if big > MAX_ABS_ENTRY:
+            raise ValueError(f"`{name}`: entries of {label} must have magnitude <= "
+                             f"{MAX_ABS_ENTRY:g}, got {big:.3g}")
+    return mats
+
+
+def _constant_gain(A, B, C):
+    """Whether the transfer function is the constant ``D`` (no state, or ``B = 0`` or ``C = 0``)."""
+    return A.shape[0] == 0 or not np.any(B) or not np.any(C)
 
 
 def is_hurwitz(A, *, rtol: float = 64 * np.finfo(float).eps) -> bool:
@@ -100,11 +145,72 @@ def is_hurwitz(A, *, rtol: float = 64 * np.finfo(float).eps) -> bool:
     return bool(np.max(lam.real) < -rtol * np.linalg.norm(A, 1))
 
 
+def _stability_margin(A):
+    """``(max Re λ, max (Re λ + error bound))`` of ``A`` after exact balancing.
+
+    The error bound of each eigenvalue is ``κ_i · 8 n ε ||A_bal||_F`` with ``κ_i`` its
+    condition number (``‖x‖‖y‖ / |yᴴx|`` from right and left eigenvectors), the first-order
+    perturbation bound for a backward-stable eigensolver (Wilkinson).  A defective or
+    nearly defective eigenvalue has a huge ``κ_i`` and so never counts as proven stable.
+    """
+    Ab = scipy.linalg.matrix_balance(A, permute=False)[0]
+    w, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
+    num = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0)
+    den = np.abs(np.sum(np.conj(vl) * vr, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.where(den > 0, num / den, np.inf)
+    err = kappa * 8 * Ab.shape[0] * np.finfo(float).eps * np.linalg.norm(Ab, "fro")
+    return float(np.max(w.real)), float(np.max(w.real + err))
+
+
+def _lyapunov_proof(A):
+    """Exact proof that ``A`` is Hurwitz: ``X ≻ 0`` and ``-(A X + X Aᵀ) ≻ 0`` in rationals."""
+    from .certificate import exact_xp
+    n = A.shape[0]
+    if n > 12:
+        return False
+    try:
+        Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        X = scipy.linalg.solve_continuous_lyapunov(Ab, -np.eye(n))
+        X = 0.5 * (X + X.T)
+        X = X * sc[:, None] * sc[None, :]  # X of the original A (sc are powers of two)
+        if not np.all(np.isfinite(X)):
+            return False
+        Xe, Ae = exact_xp.asarray(X), exact_xp.asarray(A)
+        from .certificate import is_positive_definite_exact
+        ok1, _ = is_positive_definite_exact(Xe)
+        ok2 = ok1 and is_positive_definite_exact(-(Ae @ Xe + Xe @ Ae.T))[0]
+        return bool(ok1 and ok2)
+    except (ValueError,) + _NUMERIC_ERRORS:
+        return False
+
+
 def _require_stable(A, what="sys"):
-    if not is_hurwitz(A):
-        lam = np.linalg.eigvals(A)
+    """Raise ``ValueError`` unless ``A`` is Hurwitz beyond doubt.
+
+    Accepted when every eigenvalue lies left of the imaginary axis by more than its float64
+    error bound (:func:`_stability_margin`), or, failing that, when an exact Lyapunov
+    inequality proves it (orders up to 12).  Anything else is refused: an unstable system
+    never gets a finite norm.
+    """
+    if A.shape[0] == 0:
+        return
+    try:
+        worst, worst_bound = _stability_margin(A)
+    except _NUMERIC_ERRORS as err:
+        raise ValueError(f"`{what}`: the eigenvalues of A could not be computed ({err}); "
+                         "stability cannot be established") from None
+    if worst_bound < 0:
+        return
+    if worst < 0 and _lyapunov_proof(A):
+        return
+    if worst >= 0:
         raise ValueError(f"`{what}` must be asymptotically stable (A Hurwitz); max Re(eig) = "
-                         f"{np.max(lam.real):.3g}: its H∞/H2 norm is not finite")
+                         f"{worst:.3g}: its H∞/H2 norm is not finite")
+    raise ValueError(f"`{what}` must be asymptotically stable (A Hurwitz); max Re(eig) = "
+                     f"{worst:.3g} is within its float64 error bound ({worst_bound - worst:.3g})"
+                     " of the imaginary axis and no exact Lyapunov proof was found, so stability"
+                     " cannot be established")
 
 
 def _sigma_max(A, B, C, D, w):
@@ -123,62 +229,55 @@ def _check_rtol(rtol, name="rtol"):
         raise ValueError(f"`{name}` must be in [1e-15, 1), got {rtol}")
 
 
-def hinf_norm_hamiltonian(sys, *, rtol: float = 1e-10, max_iter: int = 200) -> NormResult:
-    """H∞ norm by the Hamiltonian (Bruinsma–Steinbuch) iteration.
+def _sigma_grid(A, B, C, D, ws):
+    """``σ̄(G(jω))`` for each ω (``-inf`` where ``jωI - A`` is numerically singular)."""
+    out = np.full(len(ws), -np.inf)
+    for k, w in enumerate(ws):
+        try:
+            out[k] = _sigma_max(A, B, C, D, float(w))
+        except _NUMERIC_ERRORS:
+            pass
+    out[~np.isfinite(out)] = -np.inf
+    return out
 
-    For ``γ > σ̄(D)``, γ is a singular value of ``G(jω)`` iff ``jω`` is an eigenvalue of
-    ``H(γ) = [[A, 0], [0, -Aᵀ]] + [[0, B], [-Cᵀ, 0]] [[γI, -D], [-Dᵀ, γI]]⁻¹ [[C, 0], [0, Bᵀ]]``.
-    Starting from a lower bound, each step evaluates σ̄ at the midpoints of the imaginary
-    eigenvalue intervals of ``H((1 + 2 rtol) γ_lb)``; it stops when no imaginary eigenvalue
-    is left (Bruinsma & Steinbuch, Systems & Control Letters 14, 1990).
 
-    Parameters
-    ----------
-    sys : control.StateSpace or control.TransferFunction
-        Stable continuous-time system.
-    rtol : float
-        Relative accuracy, in ``[1e-15, 1)``.
-    max_iter : int
-        Iteration limit.
-
-    Returns
-    -------
-    NormResult
-        ``method="hamiltonian"``, ``status="computed"``, ``bounds=(lower, upper)``.
-
-    Raises
-    ------
-    ValueError
-        If the system is not asymptotically stable.
-    """
-    _check_rtol(rtol)
-    t0 = time.perf_counter()
-    A, B, C, D = _ss_data(sys)
-    _require_stable(A)
-    n = A.shape[0]
-    if n:
-        e = _scaling.balance_states(A, B, C)
-        A, B, C = _scaling.apply_state_scaling(e, A, B, C)
-    sD = float(np.linalg.svd(D, compute_uv=False)[0]) if D.size else 0.0
-    if n == 0:
-        return NormResult(sD, "computed", "hamiltonian", None, (sD, sD), float("inf"),
-                          types.MappingProxyType({"iterations": 0}))
+def _sweep_frequencies(A):
+    """Frequencies at which a missed peak is looked for: the eigenvalue moduli and imaginary
+    parts and a logarithmic grid (12 points per decade) spanning them by a factor 100."""
     lam = np.linalg.eigvals(A)
-    cands = [0.0] + [abs(v) for v in lam] + [abs(v.imag) for v in lam if v.imag != 0]
-    lb, wpk = sD, float("inf")
-    for w in cands:
-        s = _sigma_max(A, B, C, D, w)
-        if s > lb:
-            lb, wpk = s, w
-    if lb == 0.0:
-        return NormResult(0.0, "computed", "hamiltonian", None, (0.0, 0.0), None,
-                          types.MappingProxyType({"iterations": 0}))
-    m, p = B.shape[1], C.shape[0]
+    mags = np.abs(lam)
+    mags = mags[mags > 0]
+    lo = (mags.min() if mags.size else 1.0) / 100
+    hi = (mags.max() if mags.size else 1.0) * 100
+    k = int(min(600, max(24, 12 * np.log10(hi / lo))))
+    return np.unique(np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), k),
+                                     mags, np.abs(lam.imag)]))
+
+
+def _slycot_peak(A, B, C, D):
+    """Peak frequency reported by slycot ``ab13dd`` (a second algorithm), or ``None``."""
+    try:
+        import slycot
+        n, m, p = A.shape[0], B.shape[1], C.shape[0]
+        _, fpeak = slycot.ab13dd("C", "I", "N", "D", n, m, p, A, np.eye(n), B, C, D)
+        f = float(fpeak[0]) / float(fpeak[1]) if float(fpeak[1]) != 0 else float("inf")
+        return f if np.isfinite(f) and f >= 0 else None
+    except Exception:  # noqa: BLE001 - any failure of the cross-check only loses a candidate
+        return None
+
+
+def _bruinsma_steinbuch(A, B, C, D, lb, wpk, rtol, max_iter):
+    """The Bruinsma–Steinbuch iteration from the lower bound ``lb`` (at ``wpk``).
+
+    Returns ``(lb, wpk, upper, iterations)``; ``upper`` is the last level tried (a float
+    estimate of an upper bound; ``nan`` if ``max_iter`` was reached).
+    """
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
     Z = np.block([[A, np.zeros((n, n))], [np.zeros((n, n)), -A.T]])
     L = np.block([[np.zeros((n, p)), B], [-C.T, np.zeros((n, m))]])
     Rt = np.block([[C, np.zeros((p, n))], [np.zeros((m, n)), B.T]])
+    upper = float("nan")
     it = 0
-    upper = float("inf")
     for it in range(1, max_iter + 1):
         g = (1 + 2 * rtol) * lb
         K = np.block([[g * np.eye(p), -D], [-D.T, g * np.eye(m)]])
@@ -189,21 +288,115 @@ def hinf_norm_hamiltonian(sys, *, rtol: float = 1e-10, max_iter: int = 200) -> N
         if ws.size == 0:
             upper = g
             break
-        mids = [0.5 * (ws[i] + ws[i + 1]) for i in range(len(ws) - 1)] or [ws[0]]
-        mids = mids + list(ws)
-        new_lb, new_w = lb, wpk
-        for w in mids:
-            s = _sigma_max(A, B, C, D, w)
-            if s > new_lb:
-                new_lb, new_w = s, w
-        if new_lb <= lb * (1 + rtol):
-            upper = g  # cannot improve: spurious near-imaginary eigenvalues at the peak
-            lb, wpk = max(lb, new_lb), new_w
+        # midpoints of consecutive crossings (the Bruinsma–Steinbuch step), the crossings
+        # themselves and geometric midpoints: a spurious near-imaginary eigenvalue shifts
+        # the pairing, so every candidate is tried
+        mids = [0.5 * (ws[i] + ws[i + 1]) for i in range(len(ws) - 1)]
+        mids += [float(np.sqrt(ws[i] * ws[i + 1])) for i in range(len(ws) - 1)
+                 if ws[i] > 0]
+        cand = np.array(mids + list(ws))
+        s = _sigma_grid(A, B, C, D, cand)
+        k = int(np.argmax(s))
+        if s[k] <= lb * (1 + rtol):
+            upper = g  # no candidate improves: lb is the peak to within rtol
             break
-        lb, wpk = new_lb, new_w
-    info = {"iterations": it, "wall_s": time.perf_counter() - t0}
-    return NormResult(float(lb), "computed", "hamiltonian", None, (float(lb), float(upper)),
-                      float(wpk), types.MappingProxyType(info))
+        lb, wpk = float(s[k]), float(cand[k])
+    return lb, wpk, upper, it
+
+
+def hinf_norm_hamiltonian(sys, *, rtol: float = 1e-10, max_iter: int = 200) -> NormResult:
+    """H∞ norm by the Hamiltonian (Bruinsma–Steinbuch) iteration, checked by a sweep.
+
+    For ``γ > σ̄(D)``, γ is a singular value of ``G(jω)`` iff ``jω`` is an eigenvalue of
+    ``H(γ) = [[A, 0], [0, -Aᵀ]] + [[0, B], [-Cᵀ, 0]] [[γI, -D], [-Dᵀ, γI]]⁻¹ [[C, 0], [0, Bᵀ]]``.
+    Starting from a lower bound, each step evaluates σ̄ at the midpoints of the imaginary
+    eigenvalue intervals of ``H((1 + 2 rtol) γ_lb)``; it stops when no imaginary eigenvalue
+    is left (Bruinsma & Steinbuch, Systems & Control Letters 14, 1990).  The result is then
+    compared with ``σ̄(G(jω))`` on a logarithmic frequency sweep and at the peak frequency of
+    slycot's ``ab13dd``; a larger value restarts the iteration from there, so the returned
+    value is never below a gain that was sampled.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable continuous-time system with finite entries.
+    rtol : float
+        Relative accuracy, in ``[1e-15, 1)``.
+    max_iter : int
+        Iteration limit.
+
+    Returns
+    -------
+    NormResult
+        ``method="hamiltonian"``, ``status="computed"``, ``value`` = ``σ̄(G(jω_peak))``
+        (a lower bound on the norm up to float64 evaluation error), ``bounds=(lower, upper)``,
+        ``peak_frequency`` in rad/s.  A system whose transfer function is the constant ``D``
+        (no states, ``B = 0`` or ``C = 0``; e.g. the zero system) has norm ``σ̄(D)``, which is
+        0 for the zero system.  ``status="solver_failed"`` (``value=None``, reason in
+        ``info``) if float64 linear algebra fails.
+
+    Raises
+    ------
+    ValueError
+        If an entry is not finite or exceeds ``MAX_ABS_ENTRY`` in magnitude, or the system
+        is not provably asymptotically stable (unstable systems have no finite norm).
+    """
+    _check_rtol(rtol)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"`max_iter` must be a positive integer, got {max_iter!r}")
+    t0 = time.perf_counter()
+    A, B, C, D = _ss_data(sys)
+    sD = float(np.linalg.svd(D, compute_uv=False)[0]) if D.size else 0.0
+    if _constant_gain(A, B, C):
+        return NormResult(sD, "computed", "hamiltonian", None, (sD, sD), float("inf"),
+                          types.MappingProxyType({"iterations": 0, "constant_gain": True}),
+                          estimate=sD)
+    _require_stable(A)
+    try:
+        return _hamiltonian(A, B, C, D, sD, rtol, max_iter, t0)
+    except _NUMERIC_ERRORS as err:
+        info = {"reason": f"float64 linear algebra failed: {err}",
+                "wall_s": time.perf_counter() - t0}
+        return NormResult(None, "solver_failed", "hamiltonian", None,
+                          info=types.MappingProxyType(info))
+
+
+def _hamiltonian(A, B, C, D, sD, rtol, max_iter, t0):
+    e = _scaling.balance_states(A, B, C)
+    A, B, C = _scaling.apply_state_scaling(e, A, B, C)
+    # exact frequency scaling s -> w s (a power of two): the norm is unchanged
+    w0 = _scaling.pow2(_scaling.characteristic_frequency(A))
+    A, B = A / w0, B / w0
+    lb, wpk = sD, float("inf")
+    lam = np.linalg.eigvals(A)
+    cands = np.array([0.0] + [abs(v) for v in lam] + [abs(v.imag) for v in lam if v.imag != 0])
+    s = _sigma_grid(A, B, C, D, cands)
+    if s.size and s.max() > lb:
+        lb, wpk = float(s.max()), float(cands[int(np.argmax(s))])
+    if lb == 0.0:
+        return NormResult(0.0, "computed", "hamiltonian", None, (0.0, 0.0), None,
+                          types.MappingProxyType({"iterations": 0}), estimate=0.0)
+    iters, restarts = 0, 0
+    sweep = _sweep_frequencies(A)
+    ws_peak = _slycot_peak(A, B, C, D)
+    if ws_peak is not None:
+        sweep = np.append(sweep, ws_peak)
+    ss = _sigma_grid(A, B, C, D, sweep)
+    while True:
+        lb, wpk, upper, it = _bruinsma_steinbuch(A, B, C, D, lb, wpk, rtol, max_iter)
+        iters += it
+        k = int(np.argmax(ss))
+        if ss[k] > lb * (1 + rtol) and restarts < 5:
+            restarts += 1
+            lb, wpk = float(ss[k]), float(sweep[k])
+            continue
+        break
+    info = {"iterations": iters, "restarts": restarts, "scale_frequency": w0,
+            "wall_s": time.perf_counter() - t0}
+    upper = float(upper) if np.isfinite(upper) else float("nan")
+    wpk = float(wpk) * w0 if np.isfinite(wpk) else float("inf")
+    return NormResult(float(lb), "computed", "hamiltonian", None, (float(lb), upper), wpk,
+                      types.MappingProxyType(info), estimate=float(lb))
 
 
 def _brl_builder(data, var, xp):
@@ -257,25 +450,94 @@ def _coordinates(A, B, C, kind):
 def _hinf_norm_lmi(sys, rtol, solver_options, margin):
     t0 = time.perf_counter()
     A, B, C, D = _ss_data(sys)
-    _require_stable(A)
-    if A.shape[0] == 0:
+    if _constant_gain(A, B, C):
         r = hinf_norm_hamiltonian(sys)
-        return NormResult(r.value, "computed", "lmi", None, r.bounds, None, r.info)
+        info = dict(r.info, reason="the transfer function is the constant D: its norm is "
+                    "sigma_max(D), computed directly (a strict LMI cannot certify 0)")
+        return NormResult(r.value, "computed", "lmi", None, r.bounds, None,
+                          types.MappingProxyType(info), estimate=r.value)
+    _require_stable(A)
+    ham = hinf_norm_hamiltonian(control.ss(A, B, C, D))
+    est = ham.value if ham.status == "computed" and ham.value else None
+    notes = [] if est is not None else [f"Hamiltonian estimate failed: {ham.info.get('reason')}"]
     res = None
     for kind in ("pow2", "balanced"):
-        coords = _coordinates(A, B, C, kind)
-        if coords is None:
+        try:
+            coords = _coordinates(A, B, C, kind)
+            if coords is None:
+                continue
+            r = _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin)
+        except _NUMERIC_ERRORS as err:
+            notes.append(f"SDP in {kind} coordinates: {type(err).__name__}: {err}")
             continue
-        r = _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin)
         if res is None or (r.status == "certified" and (res.status != "certified"
                                                        or r.value < res.value)):
             res = r
-        if res.status == "certified":
+        if res.status == "certified" and (est is None or res.value <= est * (1 + 4 * rtol)):
             break
-    info = dict(res.info)
+    # A certified bound looser than the target, or none at all: try the P of the perturbed
+    # Riccati equation at levels just above the Hamiltonian estimate (same LMI, same re-check).
+    if est is not None and (res is None or res.status != "certified"
+                            or res.value > est * (1 + 4 * rtol)):
+        limit = res.value if res is not None and res.status == "certified" else None
+        try:
+            rc = _riccati_bound(A, B, C, D, est, rtol, margin, limit)
+        except _NUMERIC_ERRORS as err:
+            notes.append(f"Riccati-built certificate: {type(err).__name__}: {err}")
+            rc = None
+        if rc is not None:
+            res = rc
+    info = dict(res.info) if res is not None else {}
     info["wall_s"] = time.perf_counter() - t0
-    return NormResult(res.value, res.status, res.method, res.certificate, res.bounds, None,
-                      types.MappingProxyType(info))
+    status = res.status if res is not None else "solver_failed"
+    cert = res.certificate if res is not None else None
+    if status == "certified":
+        value = res.value
+        gap = value / est - 1 if est else float("nan")
+    else:
+        value, gap = None, float("nan")
+        notes.insert(0, cert.message if cert is not None else "no solution")
+        info["reason"] = "; ".join(notes)
+    if notes and status == "certified":
+        info["notes"] = "; ".join(notes)
+    lower = ham.bounds[0] if est is not None else float("nan")
+    return NormResult(value, status, "lmi", cert,
+                      (lower, value if value is not None else float("nan")),
+                      ham.peak_frequency if est is not None else None,
+                      types.MappingProxyType(info), estimate=est, rel_gap=gap)
+
+
+def _riccati_bound(A, B, C, D, est, rtol, margin, limit):
+    """Certified H∞ bound from a Riccati-built ``P`` (:func:`brl_certificate`) at
+    ``γ = est (1 + r)``, ``r = rtol, 4 rtol, 16 rtol, …`` below ``limit``; or ``None``."""
+    sys = control.ss(A, B, C, D)
+    data = {"A": A, "B": B, "C": C, "D": D}
+    r = max(rtol, 1e-13)
+    while r <= 0.25:
+        g = est * (1 + r)
+        if limit is not None and g >= limit:
+            return None
+        cert = brl_certificate(sys, g, margin=margin,
+                               gamma_riccati=[est + 0.5 * (g - est), est + 0.1 * (g - est), g])
+        if cert.certified:
+            P = np.array(cert.variables["P"])
+            t = _tightest_t(data, P, g * g, margin, rtol, lower=est * est)
+            if t < g * g:
+                c2 = make_certificate(kind="hinf_norm", solver_status="optimal",
+                                      solver=cert.solver, data=data,
+                                      variables={"P": P, "t": t}, constraints=BRL_CONSTRAINTS,
+                                      value=t, margin=margin, info=cert.info,
+                                      message=f"||G||∞² < {t:.12g} (Riccati-built P)")
+                if c2.certified:
+                    cert = c2
+            gamma = float(np.nextafter(np.sqrt(cert.value), np.inf))
+            if limit is not None and gamma >= limit:
+                return None
+            info = {"P_source": "riccati", "riccati_rel_level": r}
+            return NormResult(gamma, "certified", "lmi", cert, (gamma, gamma), None,
+                              types.MappingProxyType(info))
+        r *= 4
+    return None
 
 
 def _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin):
@@ -464,12 +726,16 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Stable system with ``D = 0``.
+        Stable system with ``D = 0`` and finite entries.
     method : {"gramian", "lmi"}
         ``"gramian"``: ``sqrt(tr(C W Cᵀ))`` with the controllability Gramian ``W``;
-        ``"lmi"``: the H2 LMI with ``tr Z`` minimised, certified.
+        ``"lmi"``: the H2 LMI with ``tr Z`` minimised, certified.  When the SDP's bound is
+        not within ``4 rtol`` of the Gramian value, ``X = W + δY`` (``Y`` the Gramian of
+        ``(A, I)``) with ``δ`` chosen for a bound ``(1 + r)`` times the Gramian value,
+        ``r = rtol, 4 rtol, …``, is tried in the same LMIs.
     rtol : float
-        Relative slack added to ``tr Z`` for the certified bound (``"lmi"``).
+        Target relative tightness of the certified bound (``"lmi"``), in ``[1e-15, 1)``;
+        the tightness reached is ``rel_gap``.
     solver_options : dict, optional
         Keyword arguments for ``cvxpy.Problem.solve``.
     margin : float
@@ -478,12 +744,16 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
     Returns
     -------
     NormResult
-        For ``"lmi"`` the certificate's ``value`` is ``nu`` (the squared bound).
+        For ``"lmi"`` the certificate's ``value`` is ``nu`` (the squared bound); the result's
+        ``value`` is ``sqrt(nu)`` when certified and ``None`` otherwise.  A system with no
+        states, ``B = 0`` or ``C = 0`` (e.g. the zero system) has H2 norm 0, returned as
+        ``"computed"`` (a strict LMI cannot certify 0).
 
     Raises
     ------
     ValueError
-        If the system is unstable, ``D != 0`` (infinite H2 norm) or ``method`` is unknown.
+        If an entry is not finite or too large, the system is not provably stable,
+        ``D != 0`` (infinite H2 norm) or ``method`` is unknown.
     """
     _check_rtol(rtol)
     if method not in ("gramian", "lmi"):
@@ -493,17 +763,58 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
     if np.any(D != 0):
         raise ValueError("`sys` must be strictly proper (D = 0) for a finite H2 norm; got "
                          f"max|D| = {np.max(np.abs(D)):.3g}")
-    _require_stable(A)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    if n == 0:
-        return NormResult(0.0, "computed", method, None, (0.0, 0.0))
+    if _constant_gain(A, B, C):
+        info = {"constant_gain": True, "reason": "the transfer function is 0: its H2 norm is 0 "
+                "(a strict LMI cannot certify 0)"}
+        return NormResult(0.0, "computed", method, None, (0.0, 0.0),
+                          info=types.MappingProxyType(info), estimate=0.0)
+    _require_stable(A)
     e = _scaling.balance_states(A, B, C)
     As, Bs, Cs = _scaling.apply_state_scaling(e, A, B, C)
-    if method == "gramian":
+    try:
         W = scipy.linalg.solve_continuous_lyapunov(As, -Bs @ Bs.T)
-        val = float(np.sqrt(max(np.trace(Cs @ W @ Cs.T), 0.0)))
-        return NormResult(val, "computed", "gramian", None, (val, val), None,
-                          types.MappingProxyType({"wall_s": time.perf_counter() - t0}))
+        est = float(np.sqrt(max(np.trace(Cs @ W @ Cs.T), 0.0)))
+        if not np.isfinite(est):
+            raise FloatingPointError("non-finite Gramian")
+    except _NUMERIC_ERRORS as err:
+        info = {"reason": f"Lyapunov equation failed: {err}"}
+        return NormResult(None, "solver_failed", method, None, info=types.MappingProxyType(info))
+    if method == "gramian":
+        return NormResult(est, "computed", "gramian", None, (est, est), None,
+                          types.MappingProxyType({"wall_s": time.perf_counter() - t0}),
+                          estimate=est)
+    notes = []
+    try:
+        cert, info = _h2_sdp(A, B, C, e, As, Bs, Cs, rtol, solver_options, margin)
+    except _NUMERIC_ERRORS as err:
+        cert, info = None, {}
+        notes.append(f"SDP: {type(err).__name__}: {err}")
+    val = float(np.sqrt(cert.value)) if cert is not None and cert.certified else None
+    if est > 0 and (val is None or val > est * (1 + 4 * rtol)):
+        try:
+            c2 = _h2_lyapunov_bound(A, B, C, e, est, rtol, margin, val)
+        except _NUMERIC_ERRORS as err:
+            c2 = None
+            notes.append(f"Lyapunov-built certificate: {type(err).__name__}: {err}")
+        if c2 is not None:
+            cert, val = c2, float(np.sqrt(c2.value))
+            info["X_source"] = "lyapunov"
+    info["wall_s"] = time.perf_counter() - t0
+    if val is not None:
+        status, gap = "certified", val / est - 1 if est > 0 else float("nan")
+    else:
+        status = cert.status if cert is not None else "solver_failed"
+        gap = float("nan")
+        notes.insert(0, cert.message if cert is not None else "no solution")
+        info["reason"] = "; ".join(notes)
+    return NormResult(val, status, "lmi", cert, (est, val if val is not None else float("nan")),
+                      None, types.MappingProxyType(info), estimate=est, rel_gap=gap)
+
+
+def _h2_sdp(A, B, C, e, As, Bs, Cs, rtol, solver_options, margin):
+    """The H2 SDP (minimise tr Z, then re-centre); ``(certificate or None, info)``."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
     w = _scaling.pow4(_scaling.characteristic_frequency(As))
     sw = np.sqrt(w)
     As, Bs = As / w, Bs / sw
@@ -526,7 +837,7 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
         cert = make_certificate(kind="h2_norm", solver_status=status, solver=solver, data=data,
                                 variables={"X": None, "Z": None, "nu": None},
                                 constraints=H2_CONSTRAINTS, value=None, margin=margin, info=info)
-        return NormResult(None, cert.status, "lmi", cert, info=types.MappingProxyType(info))
+        return cert, info
     Tm = 2.0 ** e
     nu_star = float(np.trace(Zv.value))  # scaled units
 
@@ -557,10 +868,46 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
                                 message=f"||G||₂² < {nu:.12g}")
         if cert.certified:
             break
-    info["wall_s"] = time.perf_counter() - t0
-    val = float(np.sqrt(cert.value))
-    return NormResult(val, cert.status, "lmi", cert, (val, val), None,
-                      types.MappingProxyType(info))
+    return cert, info
+
+
+def _h2_lyapunov_bound(A, B, C, e, est, rtol, margin, limit):
+    """Certified H2 bound ``est·sqrt(1 + r)``, ``r = rtol, 4 rtol, …`` (below ``limit``), from
+    ``X = W + δY``, ``Z = C X Cᵀ + ε I``; or ``None``.
+
+    ``W``, ``Y`` solve ``A W + W Aᵀ + B Bᵀ = 0`` and ``A Y + Y Aᵀ + I = 0`` on the exactly
+    scaled data; then ``-(A X + X Aᵀ) - B Bᵀ = δ I`` and ``Z - C X Cᵀ = ε I``, and ``δ``, ``ε``
+    each take a quarter of the slack ``r est²``.
+    """
+    As, Bs, Cs = _scaling.apply_state_scaling(e, A, B, C)
+    n, p = A.shape[0], C.shape[0]
+    Ws = scipy.linalg.solve_continuous_lyapunov(As, -Bs @ Bs.T)
+    Ys = scipy.linalg.solve_continuous_lyapunov(As, -np.eye(n))
+    Ws, Ys = 0.5 * (Ws + Ws.T), 0.5 * (Ys + Ys.T)
+    cy = float(np.trace(Cs @ Ys @ Cs.T))
+    Tm = 2.0 ** e
+    data = {"A": A, "B": B, "C": C}
+    nu0 = est * est
+    r = max(rtol, 1e-13)
+    while r <= 0.25:
+        nu = nu0 * (1 + r)
+        if limit is not None and nu >= limit * limit:
+            return None
+        d = 0.25 * r * nu0 / max(cy, np.finfo(float).tiny)
+        Xs = Ws + d * Ys
+        X = (Tm[:, None] * Xs) * Tm[None, :]
+        Zm = C @ X @ C.T
+        Zm = 0.5 * (Zm + Zm.T) + (0.25 * r * nu0 / p) * np.eye(p)
+        cert = make_certificate(kind="h2_norm", solver_status="optimal",
+                                solver="lyapunov equation (no SDP)", data=data,
+                                variables={"X": X, "Z": Zm, "nu": float(nu)},
+                                constraints=H2_CONSTRAINTS, value=float(nu), margin=margin,
+                                info={"delta": d, "rel_level": r},
+                                message=f"||G||₂² < {nu:.12g} (Lyapunov-built X)")
+        if cert.certified:
+            return cert
+        r *= 4
+    return None
 
 
 def brl_certificate(sys, gamma: float, *, margin: float = DEFAULT_MARGIN,

@@ -121,6 +121,8 @@ def test_solver_free_certificates():
 def test_solver_options_are_per_call():
     sys = random_stable(np.random.default_rng(5), 3, 1, 1)
     a = hinf_norm(sys, solver_options={"max_iter": 1})
-    assert a.status in ("solver_failed", "not_certified", "infeasible")
+    # one interior-point iteration gives no SDP certificate: the bound, if any, comes from
+    # the solver-free Riccati-built P
+    assert a.status != "certified" or a.info["P_source"] == "riccati"
     b = hinf_norm(sys)
-    assert b.status == "certified"
+    assert b.status == "certified" and "P_source" not in b.info  # the SDP itself certified
