@@ -229,6 +229,71 @@ def _check_rtol(rtol, name="rtol"):
         raise ValueError(f"`{name}` must be in [1e-15, 1), got {rtol}")
 
 
+def _sigma_max_mp(A, B, C, D, w, *, dps=34, max_order=30):
+    """``σ̄(G(jω))`` evaluated in ``dps``-digit arithmetic (mpmath) from the exact float
+    data, rounded to float; ``None`` for orders above ``max_order`` or on failure."""
+    n = A.shape[0]
+    if n > max_order:
+        return None
+    import mpmath
+    try:
+        with mpmath.workdps(dps):
+            M = mpmath.matrix(n, n)
+            for i in range(n):
+                for j in range(n):
+                    M[i, j] = -mpmath.mpf(float(A[i, j]))
+                M[i, i] += mpmath.mpc(0, float(w))
+            G = mpmath.matrix(C.tolist()) * mpmath.inverse(M) * mpmath.matrix(B.tolist())
+            G = G + mpmath.matrix(D.tolist())
+            p, m = G.rows, G.cols
+            H = G * G.H if p <= m else G.H * G
+            ev = mpmath.eighe(H, eigvals_only=True) if H.rows > 1 else [H[0, 0]]
+            top = max(mpmath.re(v) for v in ev)
+            return float(mpmath.sqrt(top)) if top > 0 else 0.0
+    except (ZeroDivisionError, ValueError, ArithmeticError, IndexError):
+        return None
+
+
+def _evaluation_condition(A, B, C, w, s):
+    """``‖C‖ ‖(jωI - A)⁻¹‖ ‖B‖ / σ̄``: error amplification of the float64 gain at ``ω``."""
+    try:
+        n = A.shape[0]
+        R = np.linalg.inv(1j * w * np.eye(n) - A)
+        return float(np.linalg.norm(C, 2) * np.linalg.norm(R, 2) * np.linalg.norm(B, 2)
+                     / max(s, np.finfo(float).tiny))
+    except _NUMERIC_ERRORS:
+        return float("inf")
+
+
+def _golden_mp(A, B, C, D, w, s, *, iters=60):
+    """Golden-section maximisation of the 34-digit ``σ̄(G(jω))`` on ``[w/2, 2w]``
+    (``[0, 1]`` if ``w = 0``); ``(ω, σ̄)`` of the best point evaluated."""
+    a, b = (w / 2, 2 * w) if w > 0 else (0.0, 1.0)
+    g = (np.sqrt(5) - 1) / 2
+    best = (w, s)
+    x1, x2 = b - g * (b - a), a + g * (b - a)
+    f1, f2 = _sigma_max_mp(A, B, C, D, x1), _sigma_max_mp(A, B, C, D, x2)
+    if f1 is None or f2 is None:
+        return best
+    for _ in range(iters):
+        if f1 > f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - g * (b - a)
+            f1 = _sigma_max_mp(A, B, C, D, x1)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + g * (b - a)
+            f2 = _sigma_max_mp(A, B, C, D, x2)
+        if f1 is None or f2 is None:
+            break
+        for x, f in ((x1, f1), (x2, f2)):
+            if f > best[1]:
+                best = (x, f)
+        if b - a <= 1e-9 * max(abs(b), 1e-300):
+            break
+    return best
+
+
 def _sigma_grid(A, B, C, D, ws):
     """``σ̄(G(jω))`` for each ω (``-inf`` where ``jωI - A`` is numerically singular)."""
     out = np.full(len(ws), -np.inf)
@@ -391,8 +456,20 @@ def _hamiltonian(A, B, C, D, sD, rtol, max_iter, t0):
             lb, wpk = float(ss[k]), float(sweep[k])
             continue
         break
+    # the float64 gain near the peak can be off by ~ eps·cond (non-normal or near-singular
+    # jωI - A); re-evaluate it at the peak frequency in 34-digit arithmetic from the exact
+    # float data, so that the value is σ̄(G(jω_peak)) itself
+    polished = _sigma_max_mp(A, B, C, D, wpk) if np.isfinite(wpk) else None
+    if polished is not None:
+        lb = polished
+        if _evaluation_condition(A, B, C, wpk, lb) * np.finfo(float).eps > rtol:
+            # the float64 gain curve is too inaccurate to locate the peak: golden-section
+            # search of the 34-digit gain around it (a local maximum near the float peak)
+            w_mp, s_mp = _golden_mp(A, B, C, D, wpk, lb)
+            if s_mp > lb:
+                lb, wpk = s_mp, w_mp
     info = {"iterations": iters, "restarts": restarts, "scale_frequency": w0,
-            "wall_s": time.perf_counter() - t0}
+            "polished": polished is not None, "wall_s": time.perf_counter() - t0}
     upper = float(upper) if np.isfinite(upper) else float("nan")
     wpk = float(wpk) * w0 if np.isfinite(wpk) else float("inf")
     return NormResult(float(lb), "computed", "hamiltonian", None, (float(lb), upper), wpk,
@@ -433,15 +510,22 @@ def _norm_estimate(A, B, C, D):
     return s
 
 
-def _coordinates(A, B, C, kind):
-    """``(T, Tinv, info)`` for the state coordinates used in the SDP (``x = T x_s``)."""
+def _coordinates(A, B, C, D, kind):
+    """``(T, Tinv, info)`` for the state coordinates used in the SDP (``x = T x_s``).
+
+    ``"pow2"``: power-of-two balancing of the frequency- and output-scaled data (the SDP
+    sees ``(T⁻¹AT/w, T⁻¹B/w, CT/c, D/c)``, so the balancing is done on those); ``"balanced"``:
+    the balanced realisation.
+    """
     n = A.shape[0]
     if kind == "balanced":
         out = _scaling.balanced_transform(A, B, C)
         if out is not None:
             return out[0], out[1], {"coordinates": "balanced"}
         return None
-    e = _scaling.balance_states(A, B, C)
+    w = _scaling.pow2(_scaling.characteristic_frequency(A)) if n else 1.0
+    c = _scaling.pow2(max(_norm_estimate(A / w, B / w, C, D), 1e-300))
+    e = _scaling.balance_states(A / w, B / w, C / c)
     T = np.diag(2.0 ** e) if n else np.zeros((0, 0))
     Tinv = np.diag(2.0 ** -e) if n else np.zeros((0, 0))
     return T, Tinv, {"coordinates": "pow2", "scale_state_log2": e.tolist()}
@@ -463,7 +547,7 @@ def _hinf_norm_lmi(sys, rtol, solver_options, margin):
     res = None
     for kind in ("pow2", "balanced"):
         try:
-            coords = _coordinates(A, B, C, kind)
+            coords = _coordinates(A, B, C, D, kind)
             if coords is None:
                 continue
             r = _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin)
@@ -949,12 +1033,12 @@ def brl_certificate(sys, gamma: float, *, margin: float = DEFAULT_MARGIN,
     n, m = A.shape[0], B.shape[1]
     data = {"A": A, "B": B, "C": C, "D": D}
     t = float(gamma) ** 2
-    e = _scaling.balance_states(A, B, C)
-    As, Bs, Cs = _scaling.apply_state_scaling(e, A, B, C)
-    w = _scaling.pow2(_scaling.characteristic_frequency(As)) if n else 1.0
-    As, Bs = As / w, Bs / w
+    # frequency and output scaling first, then balancing of what the Riccati solver sees
+    w = _scaling.pow2(_scaling.characteristic_frequency(A)) if n else 1.0
     c = _scaling.pow2(gamma)
-    Cs, Ds, ts = Cs / c, D / c, t / (c * c)
+    e = _scaling.balance_states(A / w, B / w, C / c)
+    As, Bs, Cs = _scaling.apply_state_scaling(e, A / w, B / w, C / c)
+    Ds, ts = D / c, t / (c * c)
     if gamma_riccati is None:
         try:
             gn = hinf_norm_hamiltonian(control.ss(As, Bs, Cs, Ds)).value * c

@@ -349,3 +349,86 @@ def h2_truth(sys):
     tr = sum((T[i, i] for i in range(T.nrows())), flint.arb(0))
     lo, hi = float(tr.lower()), float(tr.upper())
     return (math.sqrt(max(lo, 0.0)) * (1 - 1e-15), math.sqrt(max(hi, 0.0)) * (1 + 1e-15))
+
+
+# --------------------------------------------------------------------------- one audit record
+def evaluate(cls, sys, *, rtol=1e-7, lmi=True, exact=True):
+    """Run the library on ``sys`` and compare with the ground truth; a flat record (dict).
+
+    Keys: ``cls``, ``n``, ``truth`` (stability), ``hinf_lo``/``hinf_hi`` and
+    ``h2_lo``/``h2_hi`` (rigorous brackets or ``None``); for each routine ``ham``,
+    ``hinf``, ``h2``: ``*_status`` (or ``"refused"`` for a ValueError), ``*_value``,
+    ``*_estimate``, ``*_rel_gap``, and for the LMI routines ``*_exact`` (exact re-check).
+    """
+    from lmi.norms import h2_norm, hinf_norm, hinf_norm_hamiltonian
+    A, B, C, D = _mats(sys)
+    rec = {"cls": cls, "n": int(A.shape[0]), "truth": stability_truth(A)}
+    sys0 = control.ss(A, B, C, np.zeros_like(D))
+    hb = hinf_truth(sys) if rec["truth"] == "stable" else None
+    h2b = h2_truth(sys0) if rec["truth"] == "stable" else None
+    rec["hinf_lo"], rec["hinf_hi"] = (hb if hb else (None, None))
+    rec["h2_lo"], rec["h2_hi"] = (h2b if h2b else (None, None))
+    calls = [("ham", lambda: hinf_norm_hamiltonian(sys))]
+    if lmi:
+        calls += [("hinf", lambda: hinf_norm(sys, rtol=rtol)),
+                  ("h2", lambda: h2_norm(sys0, method="lmi", rtol=rtol))]
+    for key, f in calls:
+        try:
+            r = f()
+        except ValueError as err:
+            rec[f"{key}_status"] = "refused"
+            rec[f"{key}_message"] = str(err)
+            continue
+        rec[f"{key}_status"] = r.status
+        rec[f"{key}_value"] = r.value
+        rec[f"{key}_estimate"] = r.estimate
+        rec[f"{key}_rel_gap"] = r.rel_gap
+        if key != "ham" and r.status == "certified" and exact:
+            rec[f"{key}_exact"] = bool(r.certificate.verify(exact=True))
+    return rec
+
+
+def summarize(records, *, rtol=1e-7):
+    """Counts over audit records: false certificates, refusals, tightness, exact re-checks."""
+    out = {"systems": len(records), "by_class": {}}
+    for cls in sorted({r["cls"] for r in records}):
+        out["by_class"][cls] = sum(r["cls"] == cls for r in records)
+    out["truth_unknown"] = sum(r["truth"] != "stable" for r in records)
+    out["hinf_bracket_missing"] = sum(r["truth"] == "stable" and r["hinf_lo"] is None
+                                      for r in records)
+    for key, lo, hi in (("hinf", "hinf_lo", "hinf_hi"), ("h2", "h2_lo", "h2_hi")):
+        rs = [r for r in records if f"{key}_status" in r]
+        if not rs:
+            continue
+        st = {}
+        for r in rs:
+            st[r[f"{key}_status"]] = st.get(r[f"{key}_status"], 0) + 1
+        cert = [r for r in rs if r[f"{key}_status"] == "certified" and r[lo] is not None]
+        false = [r for r in cert if r[f"{key}_value"] < r[lo]]
+        tight = np.array([r[f"{key}_value"] / r[hi] - 1 for r in cert]) if cert else np.zeros(0)
+        # reported tightness must not understate the true one (beyond estimate rounding)
+        under = [r for r in cert
+                 if r[f"{key}_value"] / r[hi] - 1 > r[f"{key}_rel_gap"] + 1e-6]
+        out[key] = {
+            "status": st,
+            "false_certificates": len(false),
+            "uncertified_with_value": sum(r[f"{key}_status"] != "certified"
+                                          and r.get(f"{key}_value") is not None for r in rs),
+            "exact_recheck_failed": sum(r.get(f"{key}_exact") is False for r in cert),
+            "rel_gap_understated": len(under),
+            "tightness_quantiles": ({q: float(np.quantile(tight, q))
+                                     for q in (0.5, 0.9, 0.99, 1.0)} if tight.size else {}),
+            "within_10_rtol": int(np.sum(tight <= 10 * rtol)),
+            "within_1e-3": int(np.sum(tight <= 1e-3)),
+        }
+    hs = [r for r in records if r.get("ham_status") == "computed" and r["hinf_lo"] is not None]
+    below = [r for r in hs if r["ham_value"] < r["hinf_lo"] * (1 - 1e-9)]
+    rel = np.array([abs(r["ham_value"] / r["hinf_lo"] - 1) for r in hs]) if hs else np.zeros(0)
+    out["ham"] = {
+        "status": {s: sum(r.get("ham_status") == s for r in records)
+                   for s in sorted({r.get("ham_status") for r in records})},
+        "below_rigorous_lower_bound": len(below),
+        "rel_error_quantiles": ({q: float(np.quantile(rel, q)) for q in (0.5, 0.9, 0.99, 1.0)}
+                                if rel.size else {}),
+    }
+    return out
