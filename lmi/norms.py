@@ -153,7 +153,8 @@ def _stability_margin(A):
     perturbation bound for a backward-stable eigensolver (Wilkinson).  A defective or
     nearly defective eigenvalue has a huge ``κ_i`` and so never counts as proven stable.
     """
-    Ab = scipy.linalg.matrix_balance(A, permute=False)[0]
+    with np.errstate(invalid="ignore"):
+        Ab = scipy.linalg.matrix_balance(A, permute=False)[0]
     w, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
     num = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0)
     den = np.abs(np.sum(np.conj(vl) * vr, axis=0))
@@ -170,7 +171,8 @@ def _lyapunov_proof(A):
     if n > 12:
         return False
     try:
-        Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        with np.errstate(invalid="ignore"):
+            Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
         X = scipy.linalg.solve_continuous_lyapunov(Ab, -np.eye(n))
         X = 0.5 * (X + X.T)
         X = X * sc[:, None] * sc[None, :]  # X of the original A (sc are powers of two)
@@ -255,20 +257,26 @@ def _sigma_max_mp(A, B, C, D, w, *, dps=34, max_order=30):
 
 
 def _evaluation_condition(A, B, C, w, s):
-    """``‖C‖ ‖(jωI - A)⁻¹‖ ‖B‖ / σ̄``: error amplification of the float64 gain at ``ω``."""
+    """``cond(jωI - A) ‖C‖ ‖(jωI - A)⁻¹‖ ‖B‖ / σ̄``: error amplification of the float64
+    gain at ``ω`` (the solve's forward error times the cancellation in ``C x``)."""
     try:
         n = A.shape[0]
-        R = np.linalg.inv(1j * w * np.eye(n) - A)
-        return float(np.linalg.norm(C, 2) * np.linalg.norm(R, 2) * np.linalg.norm(B, 2)
-                     / max(s, np.finfo(float).tiny))
+        M = 1j * w * np.eye(n) - A
+        R = np.linalg.inv(M)
+        nR = np.linalg.norm(R, 2)
+        return float(np.linalg.norm(M, 2) * nR * np.linalg.norm(C, 2) * nR
+                     * np.linalg.norm(B, 2) / max(s, np.finfo(float).tiny))
     except _NUMERIC_ERRORS:
         return float("inf")
 
 
-def _golden_mp(A, B, C, D, w, s, *, iters=60):
-    """Golden-section maximisation of the 34-digit ``σ̄(G(jω))`` on ``[w/2, 2w]``
-    (``[0, 1]`` if ``w = 0``); ``(ω, σ̄)`` of the best point evaluated."""
-    a, b = (w / 2, 2 * w) if w > 0 else (0.0, 1.0)
+def _golden_mp(A, B, C, D, w, s, *, kappa, iters=110):
+    """Golden-section maximisation of the 34-digit ``σ̄(G(jω))`` on ``[w(1-δ), w(1+δ)]``
+    (``[0, δ]`` if ``w = 0``), ``δ = min(1/2, 30 sqrt(κ ε))``: a float64 gain with relative
+    error ``κ ε`` misplaces a peak by about ``sqrt(κ ε)`` of its width.  Returns ``(ω, σ̄)``
+    of the best point evaluated."""
+    d = float(min(0.5, max(1e-9, 30 * np.sqrt(kappa * np.finfo(float).eps))))
+    a, b = (w * (1 - d), w * (1 + d)) if w > 0 else (0.0, d)
     g = (np.sqrt(5) - 1) / 2
     best = (w, s)
     x1, x2 = b - g * (b - a), a + g * (b - a)
@@ -289,7 +297,7 @@ def _golden_mp(A, B, C, D, w, s, *, iters=60):
         for x, f in ((x1, f1), (x2, f2)):
             if f > best[1]:
                 best = (x, f)
-        if b - a <= 1e-9 * max(abs(b), 1e-300):
+        if b - a <= 1e-15 * max(abs(b), 1e-300):
             break
     return best
 
@@ -456,20 +464,26 @@ def _hamiltonian(A, B, C, D, sD, rtol, max_iter, t0):
             lb, wpk = float(ss[k]), float(sweep[k])
             continue
         break
-    # the float64 gain near the peak can be off by ~ eps·cond (non-normal or near-singular
-    # jωI - A); re-evaluate it at the peak frequency in 34-digit arithmetic from the exact
-    # float data, so that the value is σ̄(G(jω_peak)) itself
-    polished = _sigma_max_mp(A, B, C, D, wpk) if np.isfinite(wpk) else None
+    # the float64 gain near the peak can be off by ~ eps·κ (non-normal or near-singular
+    # jωI - A, κ = _evaluation_condition); where that is not far below rtol, re-evaluate it
+    # at the peak frequency in 34-digit arithmetic from the exact float data, so that the
+    # value is σ̄(G(jω_peak)) itself
+    polished = None
+    kappa = _evaluation_condition(A, B, C, wpk, lb) if np.isfinite(wpk) else 1.0
+    if kappa * np.finfo(float).eps > 1e-3 * rtol:
+        polished = _sigma_max_mp(A, B, C, D, wpk)
+    golden = False
     if polished is not None:
+        if abs(polished - lb) > rtol * lb:
+            # the float64 gain was wrong by more than rtol, so its curve cannot be trusted
+            # to locate the peak: golden-section search of the 34-digit gain around it
+            golden = True
+            w_mp, s_mp = _golden_mp(A, B, C, D, wpk, polished, kappa=kappa)
+            polished, wpk = (s_mp, w_mp) if s_mp > polished else (polished, wpk)
         lb = polished
-        if _evaluation_condition(A, B, C, wpk, lb) * np.finfo(float).eps > rtol:
-            # the float64 gain curve is too inaccurate to locate the peak: golden-section
-            # search of the 34-digit gain around it (a local maximum near the float peak)
-            w_mp, s_mp = _golden_mp(A, B, C, D, wpk, lb)
-            if s_mp > lb:
-                lb, wpk = s_mp, w_mp
     info = {"iterations": iters, "restarts": restarts, "scale_frequency": w0,
-            "polished": polished is not None, "wall_s": time.perf_counter() - t0}
+            "evaluation_condition": kappa, "polished": polished is not None, "golden": golden,
+            "wall_s": time.perf_counter() - t0}
     upper = float(upper) if np.isfinite(upper) else float("nan")
     wpk = float(wpk) * w0 if np.isfinite(wpk) else float("inf")
     return NormResult(float(lb), "computed", "hamiltonian", None, (float(lb), upper), wpk,
@@ -545,32 +559,40 @@ def _hinf_norm_lmi(sys, rtol, solver_options, margin):
     est = ham.value if ham.status == "computed" and ham.value else None
     notes = [] if est is not None else [f"Hamiltonian estimate failed: {ham.info.get('reason')}"]
     res = None
-    for kind in ("pow2", "balanced"):
-        try:
-            coords = _coordinates(A, B, C, D, kind)
-            if coords is None:
-                continue
-            r = _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin)
-        except _NUMERIC_ERRORS as err:
-            notes.append(f"SDP in {kind} coordinates: {type(err).__name__}: {err}")
-            continue
-        if res is None or (r.status == "certified" and (res.status != "certified"
-                                                       or r.value < res.value)):
-            res = r
-        if res.status == "certified" and (est is None or res.value <= est * (1 + 4 * rtol)):
+
+    def better(r, res):
+        return res is None or (r.status == "certified" and (res.status != "certified"
+                                                           or r.value < res.value))
+
+    def tight(res):
+        return res is not None and res.status == "certified" and (
+            est is None or res.value <= est * (1 + 4 * rtol))
+
+    # 1. the SDP in power-of-two coordinates; 2. if its bound is missing or looser than the
+    # target: the P of the perturbed Riccati equation at levels just above the Hamiltonian
+    # estimate (same LMI, same re-check); 3. the SDP in balanced coordinates.
+    for step in ("pow2", "riccati", "balanced"):
+        if tight(res):
             break
-    # A certified bound looser than the target, or none at all: try the P of the perturbed
-    # Riccati equation at levels just above the Hamiltonian estimate (same LMI, same re-check).
-    if est is not None and (res is None or res.status != "certified"
-                            or res.value > est * (1 + 4 * rtol)):
-        limit = res.value if res is not None and res.status == "certified" else None
         try:
-            rc = _riccati_bound(A, B, C, D, est, rtol, margin, limit)
+            if step == "riccati":
+                if est is None:
+                    continue
+                limit = res.value if res is not None and res.status == "certified" else None
+                r = _riccati_bound(A, B, C, D, est, rtol, margin, limit)
+                if r is None:
+                    notes.append("Riccati-built certificate: none passed the re-check")
+                    continue
+            else:
+                coords = _coordinates(A, B, C, D, step)
+                if coords is None:
+                    continue
+                r = _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin)
         except _NUMERIC_ERRORS as err:
-            notes.append(f"Riccati-built certificate: {type(err).__name__}: {err}")
-            rc = None
-        if rc is not None:
-            res = rc
+            notes.append(f"{step}: {type(err).__name__}: {err}")
+            continue
+        if better(r, res):
+            res = r
     info = dict(res.info) if res is not None else {}
     info["wall_s"] = time.perf_counter() - t0
     status = res.status if res is not None else "solver_failed"
@@ -593,7 +615,7 @@ def _hinf_norm_lmi(sys, rtol, solver_options, margin):
 
 def _riccati_bound(A, B, C, D, est, rtol, margin, limit):
     """Certified H∞ bound from a Riccati-built ``P`` (:func:`brl_certificate`) at
-    ``γ = est (1 + r)``, ``r = rtol, 4 rtol, 16 rtol, …`` below ``limit``; or ``None``."""
+    ``γ = est (1 + r)``, ``r = rtol, 8 rtol, 64 rtol, …`` below ``limit``; or ``None``."""
     sys = control.ss(A, B, C, D)
     data = {"A": A, "B": B, "C": C, "D": D}
     r = max(rtol, 1e-13)
@@ -601,8 +623,8 @@ def _riccati_bound(A, B, C, D, est, rtol, margin, limit):
         g = est * (1 + r)
         if limit is not None and g >= limit:
             return None
-        cert = brl_certificate(sys, g, margin=margin,
-                               gamma_riccati=[est + 0.5 * (g - est), est + 0.1 * (g - est), g])
+        cert = brl_certificate(sys, g, margin=margin, deltas=(1e-8, 1e-6),
+                               gamma_riccati=[est + 0.5 * (g - est)])
         if cert.certified:
             P = np.array(cert.variables["P"])
             t = _tightest_t(data, P, g * g, margin, rtol, lower=est * est)
@@ -620,7 +642,7 @@ def _riccati_bound(A, B, C, D, est, rtol, margin, limit):
             info = {"P_source": "riccati", "riccati_rel_level": r}
             return NormResult(gamma, "certified", "lmi", cert, (gamma, gamma), None,
                               types.MappingProxyType(info))
-        r *= 4
+        r *= 8
     return None
 
 
@@ -746,13 +768,17 @@ def hinf_norm(sys, *, method: str = "lmi", rtol: float = 1e-7, solver_options=No
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Stable system.
+        Stable system with finite entries of magnitude at most ``MAX_ABS_ENTRY``.
     method : {"lmi", "hamiltonian"}
-        ``"lmi"``: bounded real lemma, γ minimised in one SDP, result certified;
-        ``"hamiltonian"``: :func:`hinf_norm_hamiltonian`.
+        ``"lmi"``: bounded real lemma, γ minimised in an SDP, result certified.  If the SDP
+        gives no certificate, or one looser than ``4 rtol`` above the Hamiltonian value,
+        the ``P`` of the perturbed Riccati equation (:func:`brl_certificate`) at
+        ``γ = (1 + r)`` times the Hamiltonian value, ``r = rtol, 8 rtol, …, 0.25``, is tried
+        in the same LMI (``info["P_source"] = "riccati"``).
+        ``"hamiltonian"``: :func:`hinf_norm_hamiltonian` (no certificate).
     rtol : float
-        Relative accuracy; for ``"lmi"`` the bound is relaxed by at most ``10 rtol`` if the
-        solver's γ does not verify.  In ``[1e-15, 1)``.
+        Target relative tightness of the certified bound, in ``[1e-15, 1)``.  The tightness
+        reached is reported as ``rel_gap`` (certified value / Hamiltonian value - 1).
     solver_options : dict, optional
         Keyword arguments for ``cvxpy.Problem.solve`` (``solver`` defaults to CLARABEL).
     margin : float
@@ -761,11 +787,18 @@ def hinf_norm(sys, *, method: str = "lmi", rtol: float = 1e-7, solver_options=No
     Returns
     -------
     NormResult
+        ``value`` is the certified bound when ``status == "certified"`` and ``None``
+        otherwise (``estimate`` then holds the unverified Hamiltonian value and
+        ``info["reason"]`` the cause).  Numerical failures (e.g. ``LinAlgError`` in the
+        solver or the re-check) give ``"solver_failed"``/``"not_certified"``, never an
+        exception.  Constant transfer functions (no states, ``B = 0`` or ``C = 0``; the
+        zero system has norm 0) return ``σ̄(D)`` with status ``"computed"``.
 
     Raises
     ------
     ValueError
-        If the system is unstable or ``method`` is unknown.
+        If an entry is not finite or too large, the system is not provably stable, or
+        ``method`` is unknown.
     """
     _check_rtol(rtol)
     if method == "hamiltonian":
