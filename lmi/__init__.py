@@ -9,6 +9,7 @@ synthesis    H∞ / H2 output-feedback synthesis, feasibility at fixed γ, bisec
 stability    Lyapunov, polytopic quadratic and affine parameter-dependent stability
 certificate  frozen, re-checkable certificates (float64 and exact rational)
 riccati      Riccati-based H∞ existence test (the independent cross-check)
+exact        exact rational arithmetic: Bareiss, rational inverse, Routh count, real roots
 
 Every LMI answer is a frozen result with a status in ``{"certified", "not_certified",
 "solver_failed", "infeasible"}`` and a :class:`~lmi.certificate.Certificate` whose
@@ -21,7 +22,8 @@ from .norms import (NormResult, brl_certificate, h2_certificate, h2_norm, hinf_n
 from .plant import (GeneralizedPlant, PlantBlocks, lft_lower, mixsyn_plant, partition,
                     scale_frequency)
 from .riccati import RiccatiTest, hinf_riccati_test, riccati_optimal_gamma
-from .stability import lyapunov_stability, parameter_dependent_stability, quadratic_stability
+from .stability import (box_parameter_stability, lyapunov_stability,
+                        parameter_dependent_stability, quadratic_stability)
 from .synthesis import (FeasibilityResult, H2SynthesisResult, HinfWorkspace,
                         ParameterSearchResult, SynthesisResult, h2_synthesis, hinf_feasible,
                         hinf_synthesis, maximize_parameter)
@@ -34,6 +36,7 @@ __all__ = [
     "scale_frequency",
     "RiccatiTest", "hinf_riccati_test", "riccati_optimal_gamma",
     "lyapunov_stability", "parameter_dependent_stability", "quadratic_stability",
+    "box_parameter_stability",
     "FeasibilityResult", "H2SynthesisResult", "HinfWorkspace", "ParameterSearchResult",
     "SynthesisResult", "h2_synthesis", "hinf_feasible", "hinf_synthesis", "maximize_parameter",
 ]
