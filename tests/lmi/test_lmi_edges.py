@@ -173,3 +173,21 @@ def test_audit_family_hamiltonian():
     assert summary["ham"]["below_rigorous_lower_bound"] == 0, summary["ham"]
     # and within 1e-6 of the truth from above, too (a float evaluation at the peak)
     assert summary["ham"]["rel_error_quantiles"][1.0] < 1e-6, summary["ham"]
+
+
+@pytest.mark.parametrize("A", [
+    [[-1.0, 1e3], [0.0, -1.0]],                                  # defective, non-normal
+    [[-1e-3, 1.0], [0.0, -1e-3]],
+    [[-1.0, 1.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, -1.0]],      # Jordan block of order 3
+])
+def test_defective_stable_matrix_is_accepted_by_the_exact_lyapunov_proof(A):
+    # a defective eigenvalue has an unbounded condition number, so the float64 eigenvalue
+    # test cannot prove stability; the exact Lyapunov inequality does
+    A = np.array(A)
+    assert norms._stability_margin(A)[1] >= 0 and norms._lyapunov_proof(A)
+    n = A.shape[0]
+    sys = control.ss(A, np.ones((n, 1)), np.ones((1, n)), [[0.0]])
+    ref = control.norm(sys, "inf", tol=1e-12, method="slycot")
+    assert hinf_norm_hamiltonian(sys).value == pytest.approx(ref, rel=1e-9)
+    r = hinf_norm(sys)
+    assert r.certified and ref <= r.value <= ref * (1 + 1e-5)
