@@ -7,15 +7,15 @@ must be positive definite.  :meth:`Certificate.verify` re-evaluates every builde
 * in float64 (``exact=False``): ``lambda_min(D F D) >= margin`` with ``D`` the diagonal
   power-of-two congruence that brings ``diag(F)`` to ``[1/2, 2)`` (an exact congruence, so
   the inertia is unchanged), and
-* in exact rational arithmetic (``exact=True``): after the float64 check has passed, the
-  data and variable values are converted to :class:`fractions.Fraction` (floats are dyadic
-  rationals, so this is exact), ``F`` is rebuilt exactly, and ``F`` is shown positive
-  definite — the strict inequality the theorems need — by fraction-free Gaussian
-  elimination (Bareiss): all leading principal minors are positive (Sylvester).  The
-  margin is a float64 requirement that absorbs rounding in evaluating ``F``; it is not
-  re-imposed exactly, so every certificate that passes the float check passes the exact
-  one unless the rounding error in ``D F D`` exceeded the margin (then the float check was
-  wrong, and the exact one says so).
+* in exact rational arithmetic (``exact=True``): the data and variable values are converted
+  to :class:`fractions.Fraction` (floats are dyadic rationals, so this is exact), ``F`` is
+  rebuilt exactly, and ``F`` (or ``D F D - margin I`` for an explicit margin) is shown
+  positive definite by fraction-free Gaussian elimination (Bareiss): all leading principal
+  minors are positive (Sylvester).  The exact result decides.  By default it proves the
+  strict inequality ``F > 0`` the theorems need: the float64 margin only absorbs rounding in
+  evaluating ``F``, so every certificate that passes the float check passes the exact one
+  unless that rounding exceeded the margin (then the float check was wrong, and the exact
+  one says so).
 
 Status values: ``"certified"`` (solver reported ``optimal`` *and* the float re-check passed),
 ``"not_certified"`` (values present but the re-check failed, or the solve was only
@@ -265,21 +265,24 @@ class Certificate:
         Parameters
         ----------
         exact : bool
-            If True, after the float64 check (with ``margin``) additionally prove ``F > 0``
-            in exact rational arithmetic (only for LMIs of size up to
-            :data:`EXACT_MAX_SIZE`; larger ones raise ``ValueError``).  The exact proof is of
-            the strict inequality itself; the margin only guards the float64 check against
-            rounding, so exact verification accepts whatever the float check accepts
-            unless rounding in evaluating ``D F D`` exceeded the margin.
+            If True, prove ``D F D - margin I > 0`` in exact rational arithmetic (only for
+            LMIs of size up to :data:`EXACT_MAX_SIZE`; larger ones raise ``ValueError``);
+            the exact result then decides, also where the float64 check failed (a badly
+            conditioned but valid certificate).
         margin : float, optional
-            Margin on the float64 ``lambda_min(D F D)``; default: the certificate's
-            ``margin``.
+            Margin on ``lambda_min(D F D)``.  Default: the certificate's ``margin`` for the
+            float64 check, and 0 for the exact one, which then proves the strict
+            inequality ``F > 0`` itself — what the theorems need.  The float64 margin only
+            absorbs rounding in evaluating ``F``, so the exact check accepts every
+            certificate the float64 check accepts unless that rounding exceeded the margin
+            (then the float64 check was wrong).  An explicit ``margin`` is imposed exactly.
 
         Returns
         -------
         Verification
             Truthy iff all LMIs passed.
         """
+        explicit = margin is not None
         margin = self.margin if margin is None else float(margin)
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"`margin` must be a finite non-negative float, got {margin}")
@@ -290,12 +293,14 @@ class Certificate:
         except (ValueError, FloatingPointError) as err:
             return Verification(False, exact, margin, {}, ("<evaluation>",), str(err))
         mins, failed = {}, []
+        exps = {}
         for name, F in Ff.items():
             if not np.all(np.isfinite(F)):
                 mins[name] = float("nan")
                 failed.append(name)
                 continue
             e = _pow2_scaling(F)
+            exps[name] = e
             Fs = _apply_pow2(F, e, False)
             Fs = 0.5 * (Fs + Fs.T)
             try:
@@ -305,13 +310,21 @@ class Certificate:
             mins[name] = lam
             if not lam >= margin:
                 failed.append(name)
-        if exact and not failed:
+        if exact and all(name in exps for name in Ff):
+            # the exact test decides: a float64 failure of a badly conditioned but valid
+            # certificate (e.g. P with condition number 1e13) is overruled by the proof
             big = [n for n, F in Ff.items() if F.shape[0] > EXACT_MAX_SIZE]
             if big:
                 raise ValueError(f"exact verification limited to size {EXACT_MAX_SIZE}; "
                                  f"LMIs {big} are larger")
+            margin = margin if explicit else 0.0
+            failed = []
             Fe = self.matrices(exact=True)
+            m = Fraction(margin)
             for name, F in Fe.items():
+                if m:
+                    Fs = _apply_pow2(F, exps[name], True)
+                    F = Fs - m * exact_xp.eye(Fs.shape[0])
                 try:
                     ok, _ = is_positive_definite_exact(F)
                 except ValueError:

@@ -232,7 +232,7 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
     rho_margin : float
         Condition 4 is tested as ``ρ(XY) < γ² (1 − rho_margin)``.
     scale : bool
-        Apply the exact power-of-two scaling of :mod:`lmi.synthesis` (states, signals,
+        Apply the exact power-of-two scaling of the LMI syntheses (states, signals,
         frequency) first; the four conditions are invariant under it.
 
     Returns
@@ -247,7 +247,7 @@ def hinf_riccati_test(P, nmeas: int | None = None, ncon: int | None = None,
         raise ValueError(f"`gamma` must be a positive finite float, got {gamma}")
     blk = partition(P, nmeas, ncon)
     if scale:
-        from .synthesis import _apply_scaling, _choose_scaling
+        from ._synthesis_common import _apply_scaling, _choose_scaling
         blk = _apply_scaling(blk, _choose_scaling(blk, None))
     # the conditions do not depend on D22: K ↦ K (I − D22 K)⁻¹ maps the controllers of the
     # given plant one-to-one onto those of the D22 = 0 plant, with the same closed loop
