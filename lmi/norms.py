@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 import types
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any, Mapping
 
 import control
@@ -164,36 +165,55 @@ def _stability_margin(A):
     return float(np.max(w.real)), float(np.max(w.real + err))
 
 
-def _lyapunov_proof(A):
-    """Exact proof that ``A`` is Hurwitz: ``X ≻ 0`` and ``-(A X + X Aᵀ) ≻ 0`` in rationals."""
-    from .certificate import exact_xp
+def _charpoly_integer(M):
+    """Coefficients (highest first) of ``det(xI - M)`` for an integer matrix (Berkowitz's
+    division-free algorithm, exact in Python integers)."""
+    n = len(M)
+    if n == 0:
+        return [1]
+    C = [1, -M[0][0]]
+    for r in range(1, n):
+        R = M[r][:r]
+        v = [M[i][r] for i in range(r)]
+        T = [1, -M[r][r]]
+        for k in range(r):
+            T.append(-sum(R[i] * v[i] for i in range(r)))
+            if k < r - 1:
+                v = [sum(M[i][j] * v[j] for j in range(r)) for i in range(r)]
+        C = [sum(T[i - j] * C[j] for j in range(min(i, r) + 1)) for i in range(r + 2)]
+    return C
+
+
+def _exact_hurwitz(A, *, max_order=30):
+    """Exact stability test of the float matrix ``A``: ``True`` (Hurwitz), ``False``
+    (an eigenvalue with Re ≥ 0) or ``None`` (order above ``max_order``).
+
+    ``2^s A`` is an integer matrix for a suitable ``s`` (floats are dyadic), its
+    characteristic polynomial is computed exactly (Berkowitz) and its roots, ``2^s`` times
+    the eigenvalues of ``A``, are counted by the Routh array (:mod:`lmi.exact`): ``A`` is
+    Hurwitz iff the array has no zero and no sign change in its first column.
+    """
+    from .exact import routh_unstable_count
     n = A.shape[0]
-    if n > 12:
-        return False
-    try:
-        with np.errstate(invalid="ignore"):
-            Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-        X = scipy.linalg.solve_continuous_lyapunov(Ab, -np.eye(n))
-        X = 0.5 * (X + X.T)
-        X = X * sc[:, None] * sc[None, :]  # X of the original A (sc are powers of two)
-        if not np.all(np.isfinite(X)):
-            return False
-        Xe, Ae = exact_xp.asarray(X), exact_xp.asarray(A)
-        from .certificate import is_positive_definite_exact
-        ok1, _ = is_positive_definite_exact(Xe)
-        ok2 = ok1 and is_positive_definite_exact(-(Ae @ Xe + Xe @ Ae.T))[0]
-        return bool(ok1 and ok2)
-    except (ValueError,) + _NUMERIC_ERRORS:
-        return False
+    if n > max_order:
+        return None
+    fr = [[Fraction(float(x)) for x in row] for row in A]
+    den = 1
+    for row in fr:
+        for x in row:
+            den = max(den, x.denominator)  # denominators are powers of two
+    M = [[int(x * den) for x in row] for row in fr]
+    count = routh_unstable_count(_charpoly_integer(M))
+    return count == 0
 
 
 def _require_stable(A, what="sys"):
     """Raise ``ValueError`` unless ``A`` is Hurwitz beyond doubt.
 
     Accepted when every eigenvalue lies left of the imaginary axis by more than its float64
-    error bound (:func:`_stability_margin`), or, failing that, when an exact Lyapunov
-    inequality proves it (orders up to 12).  Anything else is refused: an unstable system
-    never gets a finite norm.
+    error bound (:func:`_stability_margin`), or, failing that, when the exact Routh test of
+    the characteristic polynomial proves it (:func:`_exact_hurwitz`, orders up to 30).
+    Anything else is refused: an unstable system never gets a finite norm.
     """
     if A.shape[0] == 0:
         return
@@ -204,15 +224,20 @@ def _require_stable(A, what="sys"):
                          "stability cannot be established") from None
     if worst_bound < 0:
         return
-    if worst < 0 and _lyapunov_proof(A):
+    exact = _exact_hurwitz(A)
+    if exact:
         return
     if worst >= 0:
         raise ValueError(f"`{what}` must be asymptotically stable (A Hurwitz); max Re(eig) = "
                          f"{worst:.3g}: its H∞/H2 norm is not finite")
+    if exact is False:
+        raise ValueError(f"`{what}` must be asymptotically stable (A Hurwitz): the exact Routh "
+                         "test of its characteristic polynomial finds an eigenvalue with "
+                         f"Re >= 0 (float64 max Re(eig) = {worst:.3g} is wrong)")
     raise ValueError(f"`{what}` must be asymptotically stable (A Hurwitz); max Re(eig) = "
                      f"{worst:.3g} is within its float64 error bound ({worst_bound - worst:.3g})"
-                     " of the imaginary axis and no exact Lyapunov proof was found, so stability"
-                     " cannot be established")
+                     f" of the imaginary axis, and the order {A.shape[0]} is above 30 for the "
+                     "exact Routh test, so stability cannot be established")
 
 
 def _sigma_max(A, B, C, D, w):
@@ -474,9 +499,9 @@ def _hamiltonian(A, B, C, D, sD, rtol, max_iter, t0):
         polished = _sigma_max_mp(A, B, C, D, wpk)
     golden = False
     if polished is not None:
-        if abs(polished - lb) > rtol * lb:
-            # the float64 gain was wrong by more than rtol, so its curve cannot be trusted
-            # to locate the peak: golden-section search of the 34-digit gain around it
+        if abs(polished - lb) > rtol * lb or kappa * np.finfo(float).eps > rtol:
+            # the float64 gain is (or may be) wrong by more than rtol, so its curve cannot be
+            # trusted to locate the peak: golden-section search of the 34-digit gain
             golden = True
             w_mp, s_mp = _golden_mp(A, B, C, D, wpk, polished, kappa=kappa)
             polished, wpk = (s_mp, w_mp) if s_mp > polished else (polished, wpk)

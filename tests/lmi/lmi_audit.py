@@ -182,12 +182,14 @@ def _sigma_lower(flint, A, B, C, D, w):
     if k == 1:
         lo = H[0, 0].real.lower()
     else:
-        # σ̄² >= every Rayleigh quotient; use the eigenvalue enclosures when they isolate,
-        # else the largest diagonal entry (a Rayleigh quotient with a unit vector)
-        try:
-            lo = max(e.real.lower() for e in H.eig())
-        except (ValueError, ArithmeticError):
-            lo = max(H[i, i].real.lower() for i in range(k))
+        # σ̄² = λ_max(H) >= the Rayleigh quotient vᴴHv / vᴴv of any v; v is the float64
+        # top eigenvector of the midpoint matrix, so the bound is tight to second order
+        Hm = np.array([[complex(float(H[i, j].real.mid()), float(H[i, j].imag.mid()))
+                        for j in range(k)] for i in range(k)])
+        vec = np.linalg.eigh(0.5 * (Hm + Hm.conj().T))[1][:, -1]
+        v = flint.acb_mat([[flint.acb(float(x.real), float(x.imag))] for x in vec])
+        vh = v.conjugate().transpose()
+        lo = ((vh * H * v)[0, 0].real / (vh * v)[0, 0].real).lower()
     lo = float(lo)
     return math.sqrt(lo) * (1 - 1e-15) if lo > 0 else 0.0
 
@@ -268,7 +270,14 @@ def _hamiltonian_imag(flint, A, B, C, D, gamma):
     try:
         ev = flint.acb_mat(H).eig()
     except (ValueError, ArithmeticError):
-        return None
+        # clustered eigenvalues: isolate them at a higher working precision
+        try:
+            flint.ctx.prec = 4 * PREC_BITS
+            ev = flint.acb_mat(H).eig()
+        except (ValueError, ArithmeticError):
+            return None
+        finally:
+            flint.ctx.prec = PREC_BITS
     return sorted(abs(float(e.imag.mid())) for e in ev if e.real.contains(0))
 
 
@@ -409,8 +418,13 @@ def summarize(records, *, rtol=1e-7):
         # reported tightness must not understate the true one (beyond estimate rounding)
         under = [r for r in cert
                  if r[f"{key}_value"] / r[hi] - 1 > r[f"{key}_rel_gap"] + 1e-6]
+        per_class = {}
+        for r in rs:
+            d = per_class.setdefault(r["cls"], {})
+            d[r[f"{key}_status"]] = d.get(r[f"{key}_status"], 0) + 1
         out[key] = {
             "status": st,
+            "status_by_class": per_class,
             "false_certificates": len(false),
             "uncertified_with_value": sum(r[f"{key}_status"] != "certified"
                                           and r.get(f"{key}_value") is not None for r in rs),
