@@ -49,12 +49,11 @@ def controller_key(c: ForceController) -> str:
 
 
 def _salt() -> str:
-    from rtverify.study._spec import code_salt
+    """Code salt of the refutation rows: the study's salt and every source the run imports."""
+    from rtverify.study._spec import code_salt, source_digest
 
     h = hashlib.sha256(code_salt().encode())
-    root = Path(__file__).resolve().parent.parent
-    for f in sorted((root / "certify").glob("*.py")):
-        h.update(f.name.encode() + f.read_bytes())
+    h.update(source_digest(("rtverify.refute._run",)).encode())
     return h.hexdigest()
 
 

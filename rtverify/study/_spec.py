@@ -4,13 +4,14 @@ A :class:`ScenarioSpec` is everything that determines one closed-loop run: the c
 (kind, design frequency, design options), the drive lag, the robot parameter θ2 and the
 simulation options. Its *key* is the SHA-256 of a canonical JSON encoding of those fields
 plus a *salt* that changes whenever the code that computes a row changes (package version,
-cache schema and the source text of the model, closed-loop, simulation, design and study
-evaluation modules). Presentation-only fields (``label``) are not part of the key, so two
+cache schema and the source text of the study's evaluation modules and of every ``rtverify``
+or ``lmi`` module they import, directly or not, function-level imports included). Presentation-only fields (``label``) are not part of the key, so two
 sweeps that share a scenario share its cached row.
 """
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import json
@@ -21,7 +22,8 @@ from pathlib import Path
 
 from rtverify._validate import check_positive
 
-__all__ = ["ScenarioSpec", "CONTROLLER_KINDS", "code_salt", "CACHE_SCHEMA"]
+__all__ = ["ScenarioSpec", "CONTROLLER_KINDS", "code_salt", "CACHE_SCHEMA", "source_files",
+           "source_digest"]
 
 #: Controller kinds understood by the default controller factory.
 CONTROLLER_KINDS = ("pd", "hinf", "h2")
@@ -29,9 +31,82 @@ CONTROLLER_KINDS = ("pd", "hinf", "h2")
 #: Bump when the layout of a cached row changes.
 CACHE_SCHEMA = 1
 
-# Packages whose source determines the numbers in a row.
-_SALT_PACKAGES = ("model", "closedloop", "simulate", "design")
-_SALT_FILES = ("study/_evaluate.py", "study/_spec.py", "_validate.py")
+# Modules that compute a row; the salt covers them and everything they import.
+_SALT_ENTRIES = ("rtverify.study._evaluate", "rtverify.study._spec")
+# Top-level packages whose imports are followed.
+_FOLLOW = ("rtverify", "lmi")
+_ROOT = Path(__file__).resolve().parent.parent.parent     # the directory holding rtverify/, lmi/
+
+
+def _module_file(name: str) -> Path | None:
+    base = _ROOT.joinpath(*name.split("."))
+    for f in (base.with_suffix(".py"), base / "__init__.py"):
+        if f.is_file():
+            return f
+    return None
+
+
+def _imported_modules(name: str, path: Path) -> set[str]:
+    """Names of the rtverify / lmi modules one source file imports (anywhere in the file)."""
+    is_pkg = path.name == "__init__.py"
+    package = name if is_pkg else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_bytes(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1])
+                mod = f"{base}.{node.module}" if node.module else base
+            else:
+                mod = node.module or ""
+            out.add(mod)
+            out.update(f"{mod}.{a.name}" for a in node.names)     # submodules imported by name
+    return {m for m in out if m.split(".")[0] in _FOLLOW}
+
+
+def source_files(entry_modules) -> list[Path]:
+    """Source files of ``entry_modules`` and of every rtverify/lmi module they import.
+
+    The import graph is followed transitively by parsing the sources (``ast``), so imports
+    inside functions count too; importing ``a.b.c`` also runs the ``__init__`` of ``a`` and
+    ``a.b``, which are included.
+
+    Parameters
+    ----------
+    entry_modules : iterable of str
+        Dotted module names, e.g. ``"rtverify.study._evaluate"``.
+
+    Returns
+    -------
+    list of Path
+        Sorted by path.
+    """
+    seen: dict[str, Path] = {}
+    todo = list(entry_modules)
+    while todo:
+        name = todo.pop()
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):          # the module and its parent packages
+            mod = ".".join(parts[:k])
+            if mod in seen:
+                continue
+            f = _module_file(mod)
+            if f is None:
+                continue                            # an attribute, not a module
+            seen[mod] = f
+            todo.extend(_imported_modules(mod, f))
+    return sorted(set(seen.values()))
+
+
+def source_digest(entry_modules) -> str:
+    """SHA-256 (hex) of the relative paths and contents of :func:`source_files`."""
+    h = hashlib.sha256()
+    for f in source_files(entry_modules):
+        h.update(f.relative_to(_ROOT).as_posix().encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def _canonical(value):
@@ -57,25 +132,17 @@ def code_salt() -> str:
     -------
     str
         64 hex characters. Changes when the package version, ``CACHE_SCHEMA`` or the source
-        of ``rtverify.model``, ``closedloop``, ``simulate``, ``design`` (if present) or the
-        study's evaluation code changes; a changed salt makes every cached row a miss.
+        of the study's evaluation code or of any rtverify / lmi module it imports (design,
+        simulate, closedloop, model, controller, ``lmi`` …, see :func:`source_files`)
+        changes; a changed salt makes every cached row a miss.
     """
-    root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
     try:
         version = metadata.version("rtverify")
     except metadata.PackageNotFoundError:  # pragma: no cover - running from a bare tree
         version = "0"
     h.update(f"rtverify={version};schema={CACHE_SCHEMA}\n".encode())
-    files = []
-    for pkg in _SALT_PACKAGES:
-        d = root / pkg
-        if d.is_dir():
-            files.extend(sorted(d.rglob("*.py")))
-    files.extend(root / f for f in _SALT_FILES if (root / f).is_file())
-    for f in files:
-        h.update(f.relative_to(root).as_posix().encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
+    h.update(source_digest(_SALT_ENTRIES).encode())
     return h.hexdigest()
 
 

@@ -55,11 +55,9 @@ def run_study(config: StudyConfig | str | os.PathLike, *, cache_dir=None, jobs: 
 
 
 def _certify_key(config: StudyConfig, exact_at_rad_s, limit_tau_m_s) -> str:
-    from rtverify.study._spec import _canonical, code_salt
+    from rtverify.study._spec import _canonical, code_salt, source_digest
     h = hashlib.sha256(code_salt().encode())
-    root = Path(__file__).resolve().parent.parent / "certify"
-    for f in sorted(root.rglob("*.py")) if root.is_dir() else []:
-        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    h.update(source_digest(("rtverify.certify", "rtverify.study._study")).encode())
     ctrls = {n: [config.controllers[n].kind, dict(config.controllers[n].options)]
              for n in config.certify["controllers"]}
     h.update(json.dumps(_canonical({"grid": list(config.certify["omega0_rad_s"]),
