@@ -16,7 +16,7 @@ from rtverify.certify._linear import kappa_range, kappa_rate_bound
 from rtverify.certify._lmi import robust_stability_lmi
 from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
                                       pd_omega0_limit_closed_form)
-from rtverify.controller import ForceController, pd_controller
+from rtverify.controller import ForceController, as_force_controller, pd_controller
 from rtverify.model import StudyParams
 
 __all__ = ["DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS", "MarginResult", "LimitResult", "make_controller",
@@ -151,7 +151,7 @@ class MarginResult:
         """JSON-ready dict (inf/NaN become None)."""
         def f(x):
             return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
-        return {"kind": self.kind, "omega0_rad_s": self.omega0_rad_s,
+        return {"kind": self.kind, "omega0_rad_s": f(self.omega0_rad_s),
                 "delta_rad_s": f(self.delta_rad_s), "tau_max_s": f(self.tau_max_s),
                 "crossing_rad_s": f(self.crossing_rad_s), "certified": self.certified,
                 "status": self.status, "method": self.method,
@@ -162,43 +162,65 @@ class MarginResult:
                 "wall_s": self.wall_s}
 
 
-def certify_margin(kind: str, omega0_rad_s: float, delta_rad_s: float | None = None, *,
-                   params: StudyParams | None = None, certify: bool = True,
-                   **design_options) -> MarginResult:
+def certify_margin(controller, omega0_rad_s: float | None = None,
+                   delta_rad_s: float | None = None, *, params: StudyParams | None = None,
+                   certify: bool = True, **design_options) -> MarginResult:
     """Certified lag margin τ_max of a controller for every configuration along the circle.
 
     Parameters
     ----------
-    kind : {"pd", "hinf", "h2"}
-    omega0_rad_s : float
-        Design frequency ω0 (rad/s).
+    controller : ForceController, control.StateSpace, control.TransferFunction, (A, B, C, D) or str
+        The SISO force controller ``v = K(s) e_F`` (coerced by
+        :func:`rtverify.controller.as_force_controller`), or a controller kind
+        ``"pd"``, ``"hinf"``, ``"h2"`` designed at ``omega0_rad_s``.
+    omega0_rad_s : float, optional
+        Kind only: design frequency ω0 (rad/s).
     delta_rad_s : float or None
-        PD tame-differentiator pole (rad/s); None: 10³ ω0 (``DEFAULT_PD_DELTA_FACTOR``);
-        ``inf``: ideal.
+        Kind ``"pd"`` only: tame-differentiator pole (rad/s); None: 10³ ω0
+        (``DEFAULT_PD_DELTA_FACTOR``); ``inf``: ideal.
     params : StudyParams, optional
     certify : bool
         Run the exact rational checks (default) or only the float crossing computation.
     **design_options
-        For H∞ / H2.
+        Kind ``"hinf"`` / ``"h2"`` only.
 
     Returns
     -------
     MarginResult
+        For a controller object ``kind`` is its name and ``omega0_rad_s`` is NaN.
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` is of no supported type, or ``omega0_rad_s``, ``delta_rad_s`` or
+        design options are given with a controller object.
     """
     t0 = time.perf_counter()
     params = StudyParams() if params is None else params
-    ctrl = make_controller(kind, omega0_rad_s, delta_rad_s, **design_options)
+    if isinstance(controller, str):
+        kind = controller
+        if omega0_rad_s is None:
+            raise TypeError("`omega0_rad_s` is required with a controller kind")
+        ctrl = make_controller(kind, omega0_rad_s, delta_rad_s, **design_options)
+    else:
+        if omega0_rad_s is not None or delta_rad_s is not None or design_options:
+            raise TypeError("`omega0_rad_s`, `delta_rad_s` and design options apply to a "
+                            "controller kind, not to a controller object")
+        ctrl = as_force_controller(controller)
+        kind = ctrl.name
     k0, k1, _ = _kappa(params)
     worst, kap, taus = margin_over_kappa(ctrl, (k0, k1), certify=certify)
     no_lag, _, _ = margin_over_kappa(ctrl, (k0, k0), lag_on_force_compensation=False,
                                      certify=False, n_grid=1)
     d = None
     cf = None
-    if kind == "pd":
+    if isinstance(controller, str) and kind == "pd":
         d = DEFAULT_PD_DELTA_FACTOR * float(omega0_rad_s) if delta_rad_s is None else float(delta_rad_s)
         cf = pd_lag_margin_closed_form(float(omega0_rad_s), d, worst.kappa_1_s2)[0]
     best = float(np.max(taus))
-    return MarginResult(kind=kind, omega0_rad_s=float(omega0_rad_s), delta_rad_s=d,
+    return MarginResult(kind=kind,
+                        omega0_rad_s=float(omega0_rad_s) if omega0_rad_s is not None else math.nan,
+                        delta_rad_s=d,
                         tau_max_s=worst.tau_max_s, crossing_rad_s=worst.crossing_rad_s,
                         certified=worst.certified, status=worst.status, method=worst.method,
                         kappa_worst_1_s2=worst.kappa_1_s2, tau_max_best_s=best,

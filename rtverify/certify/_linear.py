@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rtverify.closedloop import loop_signals
-from rtverify.controller import ForceController
+from rtverify.controller import ForceController, as_force_controller
 from rtverify.model import (StudyParams, TaskParams, inertia, inverse_kinematics, jacobian,
                             joint_acceleration)
 
@@ -177,9 +177,8 @@ def kappa_range(params: StudyParams | None = None, n_grid: int = 720) -> tuple[f
 
 # ----------------------------------------------------------------------------- frozen models
 def _check_controller(controller) -> ForceController:
-    if not isinstance(controller, ForceController):
-        raise TypeError(f"`controller` must be a ForceController, got {type(controller).__name__}")
-    return controller
+    """Coerce at the edge: ForceController, control.StateSpace/TransferFunction or (A, B, C, D)."""
+    return as_force_controller(controller)
 
 
 def normal_axis_matrix(controller: ForceController, tau_m_s: float, kappa_1_s2: float,

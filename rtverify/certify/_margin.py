@@ -28,7 +28,7 @@ import scipy.linalg as sla
 from lmi.exact import count_real_roots as _count_in
 from lmi.exact import first_positive_root as _exact_first_root
 from lmi.exact import routh_unstable_count
-from rtverify.controller import ForceController
+from rtverify.controller import ForceController, as_force_controller
 
 __all__ = [
     "LagMargin", "controller_polynomials", "loop_polynomials", "lag_margin",
@@ -84,6 +84,7 @@ def controller_polynomials(controller: ForceController) -> tuple[np.ndarray, np.
 
     Uses the SISO identity C adj(sI − A) B = det(sI − A + B C) − det(sI − A).
     """
+    controller = as_force_controller(controller)
     if not isinstance(controller, ForceController):
         raise TypeError(f"`controller` must be a ForceController, got {type(controller).__name__}")
     A, B, C = controller.A, controller.B, controller.C
@@ -105,6 +106,7 @@ def loop_polynomials(controller: ForceController, kappa_1_s2: float, *,
 
     p0 = s² d_K + n_K,  p1 = (s³ + κ' s) d_K  (κ' → 0 without lag on the compensation).
     """
+    controller = as_force_controller(controller)
     num, den = controller_polynomials(controller)
     p0 = np.polyadd(np.polymul([1.0, 0.0, 0.0], den), num)
     kap = float(kappa_1_s2) if lag_on_force_compensation else 0.0
@@ -475,6 +477,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     -------
     LagMargin
     """
+    controller = as_force_controller(controller)
     if not (kappa_1_s2 >= 0 and math.isfinite(kappa_1_s2)):
         raise ValueError(f"`kappa_1_s2` must be finite and >= 0, got {kappa_1_s2!r}")
     if not 0 < rel_gap < 0.1:
@@ -569,6 +572,7 @@ def lag_interval_certificate(controller: ForceController, kappa_1_s2: float,
     (dyadic) float data of the realisation that is simulated; no minimal realisation or
     reduction is applied, so a near-cancelling or near-integrator mode is judged as it is.
     """
+    controller = as_force_controller(controller)
     t0 = time.perf_counter()
     ta, tb = float(tau_interval_s[0]), float(tau_interval_s[1])
     if not 0 < ta <= tb:
@@ -629,6 +633,7 @@ def interval_certificate_over_kappa(controller: ForceController,
         ``certificates`` (list of LagIntervalCertificate), ``kappa_worst_1_s2``,
         ``max_real_part_1_s`` (sweep), ``reason``.
     """
+    controller = as_force_controller(controller)
     from scipy.optimize import minimize_scalar
 
     k0, k1 = float(kappa_interval[0]), float(kappa_interval[1])
@@ -731,6 +736,7 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
     kappas, taus : ndarray
         The grid and its float margins (s).
     """
+    controller = as_force_controller(controller)
     from scipy.optimize import minimize_scalar
 
     k0, k1 = float(kappa_interval[0]), float(kappa_interval[1])

@@ -51,9 +51,10 @@ class DesignResult:
     Attributes
     ----------
     controller : control.StateSpace
-        SISO controller v = K(s) e_F (input normal force error e_F in N, output v in N/s²,
+        SISO controller v = K(s) e_F, signals named ``e_F`` (input) and ``v`` (output), system
+        named after the kind (input normal force error e_F in N, output v in N/s²,
         i.e. K in 1/s²), the ordinary negative-feedback controller of G = 1/s² (ë_F = −v).
-    force_controller : rtverify.closedloop.ForceController
+    force_controller : rtverify.controller.ForceController
         The same controller for the simulation.
     kind : str
         ``"pd"``, ``"hinf"`` or ``"h2"``.
@@ -250,6 +251,9 @@ def _finish(kind, Ks, W, *, rho, achieved, norm_kind, verified_norm_ok, method, 
     T = complementary_sensitivity(Kmin)
     bw = bandwidth(T, omega_range_rad_s=(1e-3, 1e3)).omega_b_rad_s * W.omega0_rad_s
     K = scale_controller(Kmin, W.omega0_rad_s)
+    # named signals: input the normal force error e_F (N), output v (N/s²)
+    K = control.ss(K.A, K.B, K.C, K.D, inputs=["e_F"], outputs=["v"],
+                   states=[f"z{i}" for i in range(K.nstates)], name=kind)
     fc = ForceController.from_statespace(K, name=kind)
     details = dict(details)
     details["hankel_singular_values"] = [float(x) for x in hsv]

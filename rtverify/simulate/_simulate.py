@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from rtverify._validate import check_positive
-from rtverify.controller import ForceController
+from rtverify.controller import ForceController, as_force_controller
 from rtverify.closedloop._kernel import pack_params
 from rtverify.model import StudyParams, inverse_kinematics
 from rtverify.simulate._integrator import HermiteStepper
@@ -26,8 +26,8 @@ class Scenario:
 
     Parameters
     ----------
-    controller : ForceController
-        The SISO force controller v = K(s) e_F.
+    controller : ForceController, control.StateSpace, control.TransferFunction or (A, B, C, D)
+        The SISO force controller v = K(s) e_F (coerced to a ForceController at the edge).
     tau_m_s : float or None
         Drive time constant τ_m (s), > 0 (evaluation model); ``None`` simulates the design
         model (no drive lag, f = τ).
@@ -40,9 +40,7 @@ class Scenario:
     label: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.controller, ForceController):
-            raise TypeError("`controller` must be a ForceController, got "
-                            f"{type(self.controller).__name__}")
+        object.__setattr__(self, "controller", as_force_controller(self.controller))
         if self.tau_m_s is not None:
             check_positive("tau_m_s", self.tau_m_s)
 
