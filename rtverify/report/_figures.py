@@ -12,15 +12,12 @@ import os
 from pathlib import Path
 from typing import Mapping, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from rtverify.model import StudyParams  # noqa: E402
-from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES  # noqa: E402
+from rtverify.model import StudyParams
+from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES
 
 __all__ = ["save_figure", "style_for", "figure_controller_magnitudes",
            "figure_position_error_circle", "figure_force_error_circle",

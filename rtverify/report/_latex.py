@@ -110,14 +110,16 @@ class Column:
         return r"\shortstack{" + r" \\ ".join(lines) + "}"
 
 
-def latex_table(df: pd.DataFrame, columns: Sequence[Column], *, caption: str, label: str,
+def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: str, label: str,
                 note: str | None = None, size: str | None = None, placement: str = "htbp",
-                colspec: str | None = None) -> str:
+                colspec: str | None = None, groups: Sequence[tuple[str, pd.DataFrame]] | None = None,
+                fit_width: bool = False, empty: str = "(no data)") -> str:
     """Render a DataFrame as a floating ``booktabs`` table with ``siunitx`` numbers.
 
     Parameters
     ----------
-    df : DataFrame
+    df : DataFrame or None
+        The rows (None when ``groups`` is given).
     columns : sequence of Column
     caption : str
         LaTeX caption text.
@@ -130,6 +132,13 @@ def latex_table(df: pd.DataFrame, columns: Sequence[Column], *, caption: str, la
     placement : str
     colspec : str, optional
         Override the column specification (e.g. with ``p{}`` columns for long text).
+    groups : sequence of (str, DataFrame), optional
+        Row groups instead of ``df``: each starts with its title (LaTeX) spanning the
+        table, groups are separated by a rule.
+    fit_width : bool
+        Scale the tabular to the line width (``\\resizebox``, needs graphicx).
+    empty : str
+        Text of the row shown for an empty table or group (LaTeX).
 
     Returns
     -------
@@ -137,17 +146,31 @@ def latex_table(df: pd.DataFrame, columns: Sequence[Column], *, caption: str, la
         A complete ``table`` environment (needs ``booktabs`` and ``siunitx``).
     """
     spec = colspec or "".join(c.align for c in columns)
+    n = len(columns)
     lines = [rf"\begin{{table}}[{placement}]", r"\centering"]
     if size:
         lines.append("\\" + size)
-    lines += [rf"\caption{{{caption}}}", rf"\label{{{label}}}",
-              rf"\begin{{tabular}}{{{spec}}}", r"\toprule",
+    lines += [rf"\caption{{{caption}}}", rf"\label{{{label}}}"]
+    if fit_width:
+        lines.append(r"\resizebox{\linewidth}{!}{%")
+    lines += [rf"\begin{{tabular}}{{{spec}}}", r"\toprule",
               " & ".join(c.head() for c in columns) + r" \\", r"\midrule"]
-    if len(df) == 0:
-        lines.append(rf"\multicolumn{{{len(columns)}}}{{c}}{{(no data)}} \\")
-    for _, row in df.iterrows():
-        lines.append(" & ".join(c.cell(row[c.name]) for c in columns) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
+
+    def body(frame):
+        if frame is None or len(frame) == 0:
+            return [rf"\multicolumn{{{n}}}{{c}}{{{empty}}} \\"]
+        return [" & ".join(c.cell(row[c.name]) for c in columns) + r" \\"
+                for _, row in frame.iterrows()]
+
+    if groups is None:
+        lines += body(df)
+    else:
+        for i, (title, frame) in enumerate(groups):
+            if i:
+                lines.append(r"\midrule")
+            lines.append(rf"\multicolumn{{{n}}}{{l}}{{{title}}} \\")
+            lines += body(frame)
+    lines += [r"\bottomrule", r"\end{tabular}" + ("}" if fit_width else "")]
     if note:
         lines += [r"\par\smallskip", rf"{{\footnotesize {note}\par}}"]
     lines += [r"\end{table}", ""]

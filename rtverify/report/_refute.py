@@ -14,7 +14,7 @@ import pandas as pd
 from rtverify import _io
 from rtverify._io import atomic_write_text
 from rtverify.refute import BEAT_RTOL, CONVERGENCE_RTOL, Refutation
-from rtverify.report._latex import latex_escape
+from rtverify.report._latex import Column, latex_escape, latex_table
 
 __all__ = ["write_refutation", "latex_ranking_table", "latex_section"]
 
@@ -95,40 +95,30 @@ def _member_params_tex(member_id: str) -> str:
 
 
 def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary: dict) -> str:
-    """booktabs table of both rankings (worst case over the τ_m grid)."""
-    def block(df):
-        lines = []
-        for _, r in df.iterrows():
-            lines.append(
-                f"{int(r['rank'])} & {_label(r['candidate'])} & "
-                f"{{\\footnotesize {_member_params_tex(r['member_id'])}}} & {int(r['order'])} & "
-                f"{_num(r['worst_rms_force_N'], '{:.3g}')} & "
-                f"{_num(r['worst_rms_position_m'], '{:.2f}', 1e6)} & "
-                f"{_num(r['tau_max_s'], '{:.2f}', 1e3)} & "
-                f"{_num(r['bandwidth_rad_s'], '{:.0f}')} \\\\")
-        return lines or ["\\multicolumn{8}{l}{no design qualified} \\\\"]
-
+    """booktabs table of both rankings (worst case over the τ_m grid), via :func:`latex_table`."""
+    cols = [Column("rank", "", kind="int"),
+            Column("candidate", "design", formatter=_label),
+            Column("member_id", "parameters",
+                   formatter=lambda m: f"{{\\footnotesize {_member_params_tex(m)}}}"),
+            Column("order", "order", kind="int"),
+            Column("worst_rms_force_N", "RMS force", unit=r"\newton", digits=3),
+            Column("worst_rms_position_m", "RMS pos.", unit=r"\micro\metre", scale=1e6, digits=4),
+            Column("tau_max_s", r"$\tau_{\max}$", unit=r"\milli\second", scale=1e3, digits=3),
+            Column("bandwidth_rad_s", r"$\omega_b$", unit=r"\radian\per\second", digits=4)]
     cap = summary["criterion"].get("bandwidth_cap_rad_s")
     lo, hi = summary["criterion"]["tau_interval_s"]
-    body = ["\\begin{table}[htbp]", "\\centering", "\\small",
-            "\\caption{Refutation study: qualified designs (certified stable for every "
-            f"$\\tau_m \\in [{lo * 1e3:.2f}, {hi * 1e3:.2f}]$\\,ms by the analytic lag margin "
-            "and the LMI, simulated stable and step-converged on the $\\tau_m$ grid), best member "
-            "per candidate, ranked by the worst-case RMS normal force error over the grid. "
-            "Order per axis; $\\omega_b$ the bandwidth of $K/(s^2+K)$.}",
-            "\\label{tab:refute}",
-            "\\resizebox{\\linewidth}{!}{%",
-            "\\begin{tabular}{rllrrrrr}", "\\toprule",
-            "& design & parameters & order & RMS force [N] & RMS pos. [\\textmu m] & "
-            "$\\tau_{\\max}$ [ms] & $\\omega_b$ [rad/s] \\\\", "\\midrule",
-            "\\multicolumn{8}{l}{\\emph{criterion of issue 7}} \\\\"]
-    body += block(ranking)
+    groups = [(r"\emph{certified criterion}", ranking)]
     if cap is not None:
-        body += ["\\midrule", "\\multicolumn{8}{l}{\\emph{same criterion, bandwidth "
-                 f"$\\omega_b \\le {cap:.0f}$\\,rad/s (that of the best PD)}}}} \\\\"]
-        body += block(ranking_bw)
-    body += ["\\bottomrule", "\\end{tabular}}", "\\end{table}", ""]
-    return "\n".join(body)
+        groups.append((r"\emph{same criterion, bandwidth "
+                       f"$\\omega_b \\le {cap:.0f}$\\,rad/s (that of the best PD)}}", ranking_bw))
+    caption = ("Refutation study: qualified designs (certified stable for every "
+               f"$\\tau_m \\in [{lo * 1e3:.2f}, {hi * 1e3:.2f}]$\\,ms by the analytic lag margin "
+               "and the LMI, simulated stable and step-converged on the $\\tau_m$ grid), best member "
+               "per candidate, ranked by the worst-case RMS normal force error over the grid. "
+               "Order per axis; $\\omega_b$ the bandwidth of $K/(s^2+K)$.")
+    return latex_table(None, cols, caption=caption, label="tab:refute", size="small",
+                       colspec="rllrrrrr", groups=groups, fit_width=True,
+                       empty="no design qualified")
 
 
 def latex_section(summary: dict, table: str = "") -> str:

@@ -23,15 +23,24 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_LIMITS = None       # the worker's threadpoolctl limits (kept for the process lifetime)
+
+
 def _limit_threads(n_threads: int) -> None:
     """Worker initializer: share the cores between the worker processes.
 
-    Sets the thread count of numba's parallel kernel (the simulator runs its scenarios in
-    parallel threads) and of BLAS/OpenMP before they are imported in the worker.
+    Loads numpy's and scipy's BLAS, then caps every native thread pool threadpoolctl knows
+    (BLAS, OpenMP) and numba's (the simulator runs its scenarios in parallel threads).
     """
-    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                "MKL_NUM_THREADS"):
-        os.environ[var] = str(n_threads)
+    global _LIMITS
+    import numba
+    import numpy  # noqa: F401 - load BLAS before limiting it
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    # numba first: starting its threading layer may load an OpenMP runtime
+    numba.set_num_threads(max(1, min(int(n_threads), numba.config.NUMBA_NUM_THREADS)))
+    _LIMITS = threadpool_limits(limits=int(n_threads))
 
 
 def _client(scheduler):

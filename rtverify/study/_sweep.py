@@ -11,6 +11,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 import pandas as pd
+from tqdm.auto import tqdm
 
 from rtverify._io import atomic_write_bytes
 from rtverify.study._cache import RowCache
@@ -150,19 +151,9 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
     return df
 
 
-class _NoBar:
-    def update(self, n):  # noqa: D401 - trivial
-        pass
-
-    def close(self):
-        pass
-
-
 def _progress(total: int, desc: str, enabled: bool):
-    if not enabled:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, desc=desc, unit="scenario", file=sys.stderr, leave=False)
+    return tqdm(total=total, desc=desc, unit="scenario", file=sys.stderr, leave=False,
+                disable=not enabled)
 
 
 def write_table(df: pd.DataFrame, path: str | os.PathLike, *, parquet: bool = True) -> list[Path]:
