@@ -1,4 +1,4 @@
-"""Benchmark of the certification routes (issue 5: analytic margin in ms, LMI certificate in
+"""Benchmark of the certification routes (analytic margin in ms, LMI certificate in
 seconds, whole stability table under a minute on 2 cores).
 
 Usage: python experiments/bench_certify.py [--repeat N] [--skip-table] [--json]

@@ -1,4 +1,4 @@
-"""Benchmark: H∞ synthesis of the paper's mixed-sensitivity plant (SPEC §4, G = 1/s²).
+"""Benchmark: H∞ synthesis of the paper's mixed-sensitivity plant (paper Sec. 4, G = 1/s²).
 
 Times, on one plant and in one run,
 
@@ -53,7 +53,7 @@ def bandwidth(omega0):
 
 
 def paper_plant(omega0, rho, *, eps, w2, m1=2, m3=1):
-    """SPEC §4 weights; G = 1/(s - eps ω0)²; W2 = w2/ω0²."""
+    """Paper Sec. 4 weights; G = 1/(s - eps ω0)²; W2 = w2/ω0²."""
     s = control.tf("s")
     w1 = omega0 / (10.0 ** (3 + m1)) ** (1.0 / m1)
     W1 = rho * (omega0 / w1) ** m1 * (s / (2 * omega0) + 1) ** m1 / (s / w1 + 1) ** m1

@@ -2,7 +2,7 @@
 
 Usage: ``python experiments/bench_reproduce.py [--out DIR] [--jobs N] [--warm] [--no-pdf]``.
 Prints one line per stage and the total; ``--warm`` keeps the cache of a previous run (the
-re-run then only re-draws and re-compiles). Target (issue 6): < 3 min on 2 cores, cold.
+re-run then only re-draws and re-compiles). Target: < 3 min on 2 cores, cold.
 """
 
 import argparse

@@ -1,4 +1,4 @@
-"""Benchmark of the batched simulator against scipy's solve_ivp (issue 2).
+"""Benchmark of the batched simulator against scipy's solve_ivp.
 
 Runs the study grid of the paper — PD at 20 values of ω0 (50–1000 rad/s) × 7 values of τ_m
 (1/800 … 1/200 s), 140 two-second runs, in one batch — and, in the same run, one scenario of

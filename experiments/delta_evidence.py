@@ -1,4 +1,4 @@
-"""First evidence on the δ ambiguity of SPEC §4 (issue 2): PD at ω0 = 300 and 400 rad/s,
+"""First evidence on the δ ambiguity of paper Sec. 4: PD at ω0 = 300 and 400 rad/s,
 τ_m = 1/400 s, with the literal δ = 10³ rad/s and with a large δ = 10⁶ rad/s.
 
 Usage: python experiments/delta_evidence.py [--json]

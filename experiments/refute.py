@@ -1,4 +1,4 @@
-"""The certified attempt to refute the paper's conclusion (issue 7, SPEC §6 "Refutation").
+"""The certified attempt to refute the paper's conclusion (paper Sec. 7 invites it).
 
 Runs ``rtverify.study.refute``: designs every registered candidate (PD baseline, free-gain PD,
 PD + lag, H∞ with a lag cover / with the lag in the design plant, H2 with a strictly proper
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
         return 0
     print(f"{'rank':>4}  {'candidate':<18} {'order':>5} {'RMS force [N]':>14} "
           f"{'RMS pos [um]':>13} {'tau_max [ms]':>13} {'w_b [rad/s]':>12}  member")
-    for title, rows in (("criterion of issue 7", summary["ranking"]),
+    for title, rows in (("certified criterion", summary["ranking"]),
                         ("equal bandwidth", summary["ranking_bandwidth"])):
         print(f"-- {title}")
         for r in rows:

@@ -1,4 +1,4 @@
-"""Stability table of issue 5 and the δ evidence (SPEC §6; paper §6.1: "for ω0 > 800 rad/s no
+"""Stability table and the δ evidence (paper Sec. 6.1: "for ω0 > 800 rad/s no
 RMS results", τ_m = 1/400 s).
 
 Table 1: for PD (δ = 10³ ω0), H∞ and H2 (paper weights) at τ_m ∈ {1/800, 1/600, 1/400,

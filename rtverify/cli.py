@@ -1,4 +1,4 @@
-"""The ``rtverify`` command (CLI contract of DESIGN.md).
+"""The ``rtverify`` command (the CLI contract, docs/architecture.md).
 
 Every command that computes numbers accepts ``--json`` and then prints exactly one JSON object
 on stdout (SI units). Bad arguments exit with status 2 and a one-line message on stderr that

@@ -1,4 +1,4 @@
-"""Certified stability of the hybrid force loop against the drive lag (SPEC §6).
+"""Certified stability of the hybrid force loop against the drive lag (beyond the paper; see docs/certify.md).
 
 Public API
 ----------

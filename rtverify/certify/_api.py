@@ -1,4 +1,4 @@
-"""Functions the CLI calls: ``certify_margin`` and ``stability_limit`` (SPEC §6, issue 5)."""
+"""Functions the CLI calls: ``certify_margin`` and ``stability_limit``."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Linear models of the hybrid closed loop around the *evaluation* model (SPEC §6).
+"""Linear models of the hybrid closed loop around the *evaluation* model (beyond the paper; see docs/certify.md).
 
 Derivation (frozen configuration, reference held)
 -------------------------------------------------

@@ -1,4 +1,4 @@
-"""Analytic lag margins from exact imaginary-axis crossings (SPEC §6, LMI_NOTES "Uncertain drive lag").
+"""Analytic lag margins from exact imaginary-axis crossings (beyond the paper).
 
 The normal axis of the evaluation-model loop has the characteristic polynomial
 p(s, τ) = p0(s) + τ p1(s) (see ``_linear``), affine in the drive time constant τ. A root

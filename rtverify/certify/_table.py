@@ -1,4 +1,4 @@
-"""The stability table of issue 5: ω0 limits by four routes for every controller and τ_m.
+"""The stability table: ω0 limits by four routes for every controller and τ_m.
 
 All routes are batched across the table: one Floquet batch per refinement round for all
 (kind, τ_m, ω0) points, one simulation batch for all cases, the LMI bisections in a second

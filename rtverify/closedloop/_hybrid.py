@@ -1,4 +1,4 @@
-"""The hybrid position/force scheme of SPEC §3 (paper Fig. 3), vectorized over a batch.
+"""The hybrid position/force scheme of paper Sec. 3 (Fig. 3), vectorized over a batch.
 
 Conventions: task frame component 0 = normal (outward), 1 = tangential. F_e is the force of
 the environment on the end effector. The computed torque uses the *design* model and the

@@ -1,6 +1,6 @@
 """Scalar, JIT-compiled kernel of the hybrid control law (the single source of its formulas).
 
-``hybrid_signals`` evaluates, for one scenario at one time, everything of SPEC §3 except the
+``hybrid_signals`` evaluates, for one scenario at one time, everything of paper Sec. 3 except the
 force controller's own dynamics. ``loop_signals`` (NumPy API) and the batched simulator both
 call it, so the law is written once. Compiled with numba (``cache=True``: compiled once per
 machine, then loaded from the cache).

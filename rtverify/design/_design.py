@@ -31,7 +31,7 @@ __all__ = ["DesignResult", "RhoSearch", "design_controller", "design_pd", "desig
            "DEFAULT_BACKOFF", "H2_GAMMA", "NORM_TOL"]
 
 #: Default tame-differentiator pole of the PD: δ = DEFAULT_DELTA_FACTOR · ω0 (rad/s).  The
-#: reading "δ 10³ times larger than the design frequency" (SPEC §4); the literal δ = 10³ rad/s
+#: reading "δ 10³ times larger than the design frequency" (paper Sec. 4); the literal δ = 10³ rad/s
 #: loses contact in simulation at ω0 = 400.  Change the default here only.
 DEFAULT_DELTA_FACTOR = 1e3
 #: Relative back-off of ρ below the bisection maximum ρ* for the delivered H∞ controller.

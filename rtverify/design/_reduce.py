@@ -1,7 +1,7 @@
 """Controller order: the state lost at the H∞ optimum, and minimal realisations.
 
 Near the optimal ρ the central H∞ controller has one pole p_v that runs to −∞ like
-1/(ρ* − ρ) (the coupling E = I − γ⁻² Y∞ X∞ loses rank, LMI_NOTES pitfall 11).  The optimal
+1/(ρ* − ρ) (the coupling E = I − γ⁻² Y∞ X∞ loses rank).  The optimal
 controller is the limit K_opt = lim K(s)·(1 + s/p_v): removing that pole as a *factor* keeps
 the zeros and changes the relative degree from 1 to 0 (a feedthrough appears), with a
 relative error |s/p_v| in the band.  (Residualising the mode instead — setting its

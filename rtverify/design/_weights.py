@@ -198,8 +198,8 @@ class MixedSensitivityWeights:
         shifted : bool
             Use 1/(s − ε)² (synthesis) instead of 1/s² (analysis). Default True.
         strictly_proper_w1 : bool
-            Replace W1 by W1 − W1(∞) so that D11 = 0 (needed by a genuine H2 synthesis,
-            LMI_NOTES pitfall 7). Default False.
+            Replace W1 by W1 − W1(∞) so that D11 = 0 (a genuine H2 synthesis needs a
+            strictly proper closed loop, else the H2 norm is infinite). Default False.
 
         Returns
         -------

@@ -1,4 +1,4 @@
-"""Penalty contact with the disk and the desired trajectory / force of the task (SPEC §1–2)."""
+"""Penalty contact with the disk and the desired trajectory / force of the task (paper Sec. 2.1–2.3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Frozen, validated parameter objects of the RT-robot study (SPEC §1–2).
+"""Frozen, validated parameter objects of the RT-robot study (paper Sec. 2.1–2.3).
 
 All quantities are SI: m, kg, s, N, rad. Defaults are the paper's values (Table 1, §2).
 """
@@ -79,7 +79,7 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class DriveParams:
-    """First-order drive lag τ_m ḟ + f = τ of the evaluation model (SPEC §1).
+    """First-order drive lag τ_m ḟ + f = τ of the evaluation model (paper Sec. 2.2).
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ class EnvironmentParams:
 
 @dataclass(frozen=True)
 class TaskParams:
-    """Desired circular trajectory and normal force (SPEC §2).
+    """Desired circular trajectory and normal force (paper Sec. 2.3).
 
     Parameters
     ----------

@@ -189,7 +189,7 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
             if p.suffix == ".pdf":
                 shutil.copyfile(p, gen / "figures" / p.name)
         shutil.copyfile(PAPER_DIR / "main.tex", rep_dir / "main.tex")
-        # The refutation section (issue 7): from `rtverify refute --out OUT/refute` when it has
+        # The refutation section: from `rtverify refute --out OUT/refute` when it has
         # been run into this output directory, else the copy committed in paper/ (written by
         # `python experiments/refute.py --paper`).
         ref_src = out / "refute" if (out / "refute" / "refute_section.tex").exists() else PAPER_DIR

@@ -1,4 +1,4 @@
-"""Batched time integration of the hybrid closed loop and the RMS metrics of SPEC §5.
+"""Batched time integration of the hybrid closed loop and the RMS metrics of paper Sec. 5.
 
 Public API
 ----------

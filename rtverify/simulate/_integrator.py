@@ -1,4 +1,4 @@
-"""Exact stepping of LTI controller states under a cubic-Hermite input (DESIGN.md, Simulation).
+"""Exact stepping of LTI controller states under a cubic-Hermite input (README, Simulation).
 
 Over a step of length T the controller input e(t) is represented by the cubic Hermite
 polynomial through (e0, ė0) at the start and (e1, ė1) at the end, where ė is the *exact* rate

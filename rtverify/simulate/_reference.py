@@ -67,7 +67,7 @@ def simulate_reference(scenario: Scenario, params: StudyParams | None = None, *,
                        t_end_s: float = 2.0, t_metric_start_s: float = 1.0,
                        n_samples: int = 10001, method: str = "LSODA",
                        rtol: float = 1e-8, atol: float = 1e-12) -> dict:
-    """Simulate one scenario with ``solve_ivp`` and return the SPEC §5 metrics.
+    """Simulate one scenario with ``solve_ivp`` and return the paper's Sec. 5 metrics.
 
     Parameters
     ----------

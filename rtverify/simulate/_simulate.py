@@ -1,4 +1,4 @@
-"""Batched fixed-step simulation of the hybrid closed loop and the RMS metrics of SPEC §5."""
+"""Batched fixed-step simulation of the hybrid closed loop and the RMS metrics of paper Sec. 5."""
 
 from __future__ import annotations
 
@@ -206,7 +206,7 @@ class SimulationResult:
 
 
 def initial_state(params: StudyParams) -> tuple[np.ndarray, np.ndarray]:
-    """Initial joint state on the desired trajectory (SPEC §5).
+    """Initial joint state on the desired trajectory (paper Sec. 5).
 
     The end effector starts at ψ_d(0) with the penetration that gives the desired force
     (radius R_d − F_n/K_e) and the desired velocity ẋ_d(0).

@@ -15,7 +15,7 @@ default_controller_factory, evaluate_chunk, Chunk, ControllerUnavailable
 time_response
     Recorded trajectories for Figs. 6-8.
 check_claims
-    The paper's claims (SPEC §5) against the computed results.
+    The paper's claims (paper Sec. 5) against the computed results.
 
 ``reproduce`` (everything: sweeps, figures, tables, compiled report) is in
 :mod:`rtverify.pipeline`, above this layer.

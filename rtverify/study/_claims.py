@@ -1,4 +1,4 @@
-"""The paper's claims (SPEC §5) checked against the computed results.
+"""The paper's claims (paper Sec. 5) checked against the computed results.
 
 Verdicts: ``reproduced``, ``contradicted``, ``depends on reading ...``, ``not checked``
 (the needed results are unavailable, e.g. no H∞ design yet). Thresholds are stated in the

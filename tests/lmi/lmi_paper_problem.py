@@ -1,4 +1,4 @@
-"""The paper's mixed-sensitivity problem on G = 1/s² (SPEC §4), built locally for the tests.
+"""The paper's mixed-sensitivity problem on G = 1/s² (paper Sec. 4), built locally for the tests.
 
 W1⁻¹ = (1/ρ)(ω1/ω0)^m1 (s/ω1 + 1)^m1 / (s/(2ω0) + 1)^m1,  ω1 = ω0 / (10^(3+m1))^(1/m1),
 W3⁻¹ = α3 / (s/ω0 + 1)^m3 with |W3⁻¹(jω_b)| = α_b, ω_b from |T(jω_b)| = max|T| / √2 for the

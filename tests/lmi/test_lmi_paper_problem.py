@@ -1,4 +1,4 @@
-"""The paper's problem: mixed-sensitivity H∞ on G = 1/s² with the SPEC §4 weights."""
+"""The paper's problem: mixed-sensitivity H∞ on G = 1/s² with the paper Sec. 4 weights."""
 
 import math
 

@@ -54,7 +54,7 @@ def test_random_plants_gamma_opt_within_half_percent_of_riccati(seed, d11):
 
 
 def test_slycot_is_not_a_feasibility_oracle():
-    """LMI_NOTES pitfall 10: sb10ad can report a γ below the optimum; the Riccati test and
+    """sb10ad can report a γ below the optimum; the Riccati test and
     the LMI do not."""
     found = False
     for seed in range(12):

@@ -1,4 +1,4 @@
-"""Tests of the refutation study (issue 7): criterion, exclusion, order invariance, registry."""
+"""Tests of the refutation study: criterion, exclusion, order invariance, registry."""
 
 from __future__ import annotations
 

@@ -84,7 +84,7 @@ def test_main_tex_inputs_every_generated_table(tiny_run):
     out, _ = tiny_run
     tex = (out / "report" / "main.tex").read_text()
     inputs = set(re.findall(r"\\input\{generated/tables/(\w+)\.tex\}", tex))
-    assert inputs - {"refutation"} == set(TABLES)        # refutation: optional (issue 7)
+    assert inputs - {"refutation"} == set(TABLES)        # refutation: optional
     figs = set(re.findall(r"\\includegraphics(?:\[[^]]*\])?\{(\w+)\}", tex))
     assert figs == set(FIGURES)
 
