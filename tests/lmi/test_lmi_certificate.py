@@ -2,6 +2,7 @@
 
 from fractions import Fraction
 
+import dataclasses
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -84,7 +85,7 @@ def test_margin_is_applied():
 def test_certificate_is_frozen_and_readonly():
     cert = make_certificate(kind="t", solver_status="optimal", solver="x", data={},
                             variables={"P": np.eye(2)}, constraints=_pd_constraint(), value=1.0)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         cert.status = "certified"  # type: ignore[misc]
     with pytest.raises(ValueError):
         cert.variables["P"][0, 0] = -1.0

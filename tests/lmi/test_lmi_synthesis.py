@@ -31,8 +31,10 @@ def test_textbook_hinf_matches_riccati_and_slycot():
     res = hinf_synthesis(gp)
     assert res.status == "certified", res.message
     assert res.gamma_opt == pytest.approx(g_ric, rel=5e-3)
-    assert res.gamma_lmi == pytest.approx(1.01 * res.gamma_opt, rel=1e-9) or \
-        res.gamma_lmi > res.gamma_opt
+    # the controller is built at one of the back-off levels (1 + 0.01·2^k) γ*, k = 0…3
+    levels = [(1 + 0.01 * 2 ** k) * res.gamma_opt for k in range(4)]
+    assert any(res.gamma_lmi == pytest.approx(g, rel=1e-9) for g in levels), (res.gamma_lmi,
+                                                                             levels)
     _check_controller(res, gp.P)
     assert res.certificate.verify(exact=True)
     assert res.info["filter_certificate"].certified

@@ -6,6 +6,8 @@ import pytest
 
 from rtverify.certify import (DEFAULT_PD_DELTA_FACTOR, certify_margin, make_controller,
                               omega0_limit_analytic, stability_limit)
+from rtverify.controller import pd_controller
+from rtverify.simulate import Scenario, SimulationOptions, simulate
 
 
 def test_certify_margin_pd_default():
@@ -30,7 +32,14 @@ def test_stability_limit_routes_are_ordered():
     # certified (time-varying) ≤ frozen worst ≤ exact periodic-orbit limit
     assert r.omega0_max_lmi_rad_s <= r.omega0_max_analytic_rad_s
     assert r.omega0_max_lmi_rad_s > 0.95 * r.omega0_max_analytic_rad_s
-    assert r.omega0_max_analytic_rad_s < r.omega0_max_floquet_rad_s < 967.0
+    assert r.omega0_max_analytic_rad_s < r.omega0_max_floquet_rad_s
+    # the periodic-orbit limit against a second algorithm: the nonlinear simulation is
+    # stable 2 % below it and not 2 % above it
+    w = r.omega0_max_floquet_rad_s
+    res = simulate([Scenario(pd_controller(0.98 * w, math.inf), 1 / 400),
+                    Scenario(pd_controller(1.02 * w, math.inf), 1 / 400)],
+                   options=SimulationOptions(t_end_s=2.0))
+    assert list(res.stable) == [True, False]
 
 
 def test_bad_arguments():

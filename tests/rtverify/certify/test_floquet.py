@@ -3,11 +3,11 @@
 import math
 
 import numpy as np
-import pytest
 
 from rtverify.certify import floquet_multipliers, reference_orbit, simulated_instability
 from rtverify.controller import pd_controller
-from rtverify.model import StudyParams
+from rtverify.model import (StudyParams, contact_force, desired_motion, forward_kinematics,
+                            joint_acceleration)
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 
 PARAMS = StudyParams()
@@ -36,9 +36,28 @@ def test_discretisation_converged():
 def test_reference_orbit_solves_design_model():
     t = np.linspace(0.0, 1.0, 7)
     y, yd = reference_orbit(t, PARAMS, 0)
-    # periodic, and at the desired penetration
+    q, qd, f = y[:, 0:2], y[:, 2:4], y[:, 4:6]
+    # periodic
     y1, _ = reference_orbit(t + 1.0, PARAMS, 0)
     assert np.allclose(y, y1, atol=1e-12)
+    # on the desired circle at the desired contact force, against the model's own functions
+    x = forward_kinematics(q)
+    Fe = contact_force(x, PARAMS.environment)
+    assert np.allclose(np.linalg.norm(Fe, axis=1), PARAMS.task.force_N, rtol=1e-9)
+    env = PARAMS.environment
+    c = np.asarray(env.center_m)
+    dm = desired_motion(t, PARAMS)        # on the surface, radius R, at the desired angle
+    rho0 = env.radius_m - PARAMS.task.force_N / env.stiffness_N_per_m
+    assert np.allclose(x, c + (dm.x_m - c) * (rho0 / env.radius_m), atol=1e-12)
+    # the equations of motion (1) hold along it: ẏ = (q̇, H⁻¹(f + Jᵀ F_e − C q̇), ḟ)
+    assert np.allclose(yd[:, 0:2], qd, atol=1e-12)
+    qdd = joint_acceleration(q, qd, f, Fe, PARAMS.robot)
+    assert np.allclose(yd[:, 2:4], qdd, rtol=1e-7, atol=1e-9)
+    # ḟ against a central difference of f (an independent derivative)
+    h = 1e-5
+    fdot = (reference_orbit(t + h, PARAMS, 0)[0][:, 4:6]
+            - reference_orbit(t - h, PARAMS, 0)[0][:, 4:6]) / (2 * h)
+    assert np.allclose(yd[:, 4:6], fdot, rtol=1e-5, atol=1e-6 * np.abs(f).max())
 
 
 def test_simulated_instability_criterion():

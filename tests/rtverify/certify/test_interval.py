@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rtverify.certify import (interval_certificate_over_kappa, lag_interval_certificate,
+                              pd_omega0_limit_closed_form,
                               lag_margin, margin_over_kappa, normal_axis_matrix,
                               pd_lag_margin_closed_form)
 from rtverify.controller import ForceController, pd_controller
@@ -98,7 +99,11 @@ def test_interval_excludes_an_unstable_gap_inside():
 
 
 def test_paper_pd_edge_interval_over_kappa():
-    ok = interval_certificate_over_kappa(pd_controller(478.0, 1e6), KAPPA, TAU)
+    # the edge from the ideal-PD closed form ω0 < 1/τ + √(1/τ² + κ'), tightest at τ_hi and
+    # κ_min (δ = 10⁶ rad/s is within a fraction of a percent of the ideal PD)
+    edge = min(pd_omega0_limit_closed_form(TAU[1], k) for k in KAPPA)
+    assert edge == pytest.approx(200.0 + math.sqrt(200.0**2 + KAPPA[0]))
+    ok = interval_certificate_over_kappa(pd_controller(0.99 * edge, 1e6), KAPPA, TAU)
     assert ok["status"] == "certified"
-    bad = interval_certificate_over_kappa(pd_controller(500.0, 1e6), KAPPA, TAU)
+    bad = interval_certificate_over_kappa(pd_controller(1.02 * edge, 1e6), KAPPA, TAU)
     assert bad["status"] == "unstable"

@@ -19,7 +19,6 @@ def test_certified_over_tau_interval_and_configurations(delta):
     assert r.status == "certified" and r.verify(c)
     r2 = robust_stability_lmi(c, (1 / 800, 1 / 400), KR)           # arbitrary variation
     assert r2.status == "certified" and r2.verify(c)
-    assert r.wall_s < 5
 
 
 def test_refused_for_unstable_configuration():

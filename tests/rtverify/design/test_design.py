@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -107,7 +108,7 @@ def test_unknown_kind():
 def test_existence_test_brackets_a_verified_controller():
     W = MixedSensitivityWeights(1.0)
     rs = max_rho(W)
-    assert 0.7 < rs.rho < 0.8
+    assert rs.rho_upper - rs.rho <= 1e-9 * rs.rho_upper
     assert hinf_exists(W.with_(rho=rs.rho).plant(), 1, 1, 1.0).feasible
     assert not hinf_exists(W.with_(rho=rs.rho * 1.001).plant(), 1, 1, 1.0).feasible
     # at a feasible rho the central controller achieves the bound on the true 1/s²
@@ -118,6 +119,10 @@ def test_existence_test_brackets_a_verified_controller():
     from rtverify.design import weighted_hinf_norm
     assert weighted_hinf_norm(Wd, K)[0] < 1.0 + 1e-4
     assert closed_loop_max_real(Wd, K) < 0
+    # and 1 % above ρ* the central formula no longer gives a stabilising controller
+    # (independent closed-loop eigenvalues), as the existence test says
+    Wu = W.with_(rho=1.01 * rs.rho)
+    assert closed_loop_max_real(Wu, central_hinf_controller(Wu.plant(), 1, 1, 1.0)) > 0
 
 
 def test_rho_independent_of_omega0_unscaled_riccati_at_200():
@@ -140,7 +145,7 @@ def test_paper_dimensions_2_6_8(designs400):
 
 def test_results_are_frozen_and_consistent(designs400):
     r = designs400["hinf"]
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         r.rho = 1.0
     assert isinstance(r.controller, control.StateSpace)
     assert r.force_controller.order == r.order

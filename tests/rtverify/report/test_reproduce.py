@@ -100,8 +100,11 @@ def test_report_compiles(tiny_run):
 def test_rerun_is_served_from_cache(tiny_run):
     out, first = tiny_run
     cfg = load_config(out.parent / "tiny.toml")
+    rows = out / "cache" / "rows"
+    chunks = {p.name: p.read_bytes() for p in rows.glob("*.json")}
+    assert chunks                                         # the first run filled the cache
     again = reproduce(out, jobs=1, config=cfg, progress=False, compile_pdf=False,
                       log=lambda s: None)
-    key = "  sweeps (overlapped)"
-    assert again.stage_times_s[key] < max(2.0, first.stage_times_s[key])
-    assert again.results.drop(columns=[]).equals(first.results)
+    # nothing was recomputed: a computed row is always written as a new chunk file
+    assert {p.name: p.read_bytes() for p in rows.glob("*.json")} == chunks
+    assert again.results.equals(first.results)

@@ -75,13 +75,13 @@ def test_stiff_controller_does_not_limit_the_step():
 @pytest.mark.parametrize("scenario", [Scenario(pd_controller(300.0, 1e3), 1 / 400),
                                       Scenario(pd_controller(400.0, math.inf), 1 / 600)])
 def test_rms_agrees_with_solve_ivp(scenario):
-    """RMS errors agree with an adaptive DOP853 reference (rtol 1e-9) within 0.1 %."""
+    """RMS errors agree with an adaptive DOP853 reference (rtol 1e-9) to 10⁻⁵ relative (README)."""
     ref = simulate_reference(scenario, method="DOP853", rtol=1e-9, atol=1e-12)
     assert ref["success"]
     res = simulate([scenario])
     assert res.stable[0]
     for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m"):
-        assert getattr(res, key)[0] == pytest.approx(ref[key], rel=1e-3), key
+        assert getattr(res, key)[0] == pytest.approx(ref[key], rel=1e-5), key
 
 
 def test_divergence_is_reported_and_does_not_poison_the_batch():
