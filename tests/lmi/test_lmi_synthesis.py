@@ -31,10 +31,9 @@ def test_textbook_hinf_matches_riccati_and_slycot():
     res = hinf_synthesis(gp)
     assert res.status == "certified", res.message
     assert res.gamma_opt == pytest.approx(g_ric, rel=5e-3)
-    # the controller is built at one of the back-off levels (1 + 0.01·2^k) γ*, k = 0…3
-    levels = [(1 + 0.01 * 2 ** k) * res.gamma_opt for k in range(4)]
-    assert any(res.gamma_lmi == pytest.approx(g, rel=1e-9) for g in levels), (res.gamma_lmi,
-                                                                             levels)
+    # certified at γ* (1 + backoff·2^k), k the number of back-off doublings needed
+    assert any(res.gamma_lmi == pytest.approx((1 + 0.01 * 2**k) * res.gamma_opt, rel=1e-12)
+               for k in range(4))
     _check_controller(res, gp.P)
     assert res.certificate.verify(exact=True)
     assert res.info["filter_certificate"].certified
@@ -56,7 +55,7 @@ def test_random_plants_gamma_opt_within_half_percent_of_riccati(seed, d11):
 
 
 def test_slycot_is_not_a_feasibility_oracle():
-    """sb10ad can report a γ below the optimum; the Riccati test and
+    """LMI_NOTES pitfall 10: sb10ad can report a γ below the optimum; the Riccati test and
     the LMI do not."""
     found = False
     for seed in range(12):
