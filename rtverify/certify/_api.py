@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lmi.bisection import bisect_boundary
+from rtverify._io import finite_or_none
 from rtverify._validate import check_positive
 from rtverify.certify._floquet import floquet_multipliers
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
@@ -149,8 +150,7 @@ class MarginResult:
 
     def as_dict(self) -> dict:
         """JSON-ready dict (inf/NaN become None)."""
-        def f(x):
-            return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+        f = finite_or_none
         return {"kind": self.kind, "omega0_rad_s": f(self.omega0_rad_s),
                 "delta_rad_s": f(self.delta_rad_s), "tau_max_s": f(self.tau_max_s),
                 "crossing_rad_s": f(self.crossing_rad_s), "certified": self.certified,
@@ -471,8 +471,7 @@ class LimitResult:
 
     def as_dict(self) -> dict:
         """JSON-ready dict."""
-        def f(x):
-            return None if x is None or not math.isfinite(x) else float(x)
+        f = finite_or_none
         return {"kind": self.kind, "tau_m_s": self.tau_m_s, "delta_rad_s": f(self.delta_rad_s)
                 if self.delta_rad_s is not None else None,
                 "omega0_max_analytic_rad_s": f(self.omega0_max_analytic_rad_s),
