@@ -35,6 +35,7 @@ import control
 import numpy as np
 import scipy.optimize
 
+from lmi.bisection import bisect_boundary
 from lmi.norms import hinf_norm_hamiltonian, is_hurwitz
 from lmi.plant import lft_lower, mixsyn_plant
 from lmi.riccati import hinf_riccati_test, riccati_optimal_gamma
@@ -212,17 +213,11 @@ def main(argv=None):
     bis = maximize_parameter(lambda r: paper_plant(args.omega0, r, eps=args.eps, w2=args.w2),
                              0.05, 5.0, gamma=1.0, rtol=1e-4)
     t_bis = time.perf_counter() - t0
-    lo, hi = 0.05, 5.0
     t0 = time.perf_counter()
-    n_ric = 0
-    while hi / lo > 1 + 1e-4:
-        mid = math.sqrt(lo * hi)
-        n_ric += 1
-        if hinf_riccati_test(paper_plant(args.omega0, mid, eps=args.eps, w2=args.w2),
-                             gamma=1.0):
-            lo = mid
-        else:
-            hi = mid
+    br = bisect_boundary(lambda r: bool(hinf_riccati_test(paper_plant(args.omega0, r, eps=args.eps,
+                                                                      w2=args.w2), gamma=1.0)),
+                         0.05, 5.0, rtol=1e-4, geometric=True, ratio_stop=True)
+    lo, n_ric = br.lo, br.iterations
     t_ric = time.perf_counter() - t0
     summary = {
         "plant": {"omega0_rad_s": args.omega0, "rho": args.rho, "eps": args.eps, "w2": args.w2,

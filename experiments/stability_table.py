@@ -26,6 +26,7 @@ import time
 
 import numpy as np
 
+from lmi.bisection import bisect_boundary
 from rtverify.certify import (certify_margin, kappa_range, omega0_limit_analytic,
                               pd_omega0_limit_closed_form)
 from rtverify.certify._table import PAPER_TAUS_S, floquet_limits_batched, stability_table
@@ -71,14 +72,11 @@ def delta_study(tau_m_s: float = 1 / 400):
         r.append(f)
     # smallest δ with the worst frozen configuration stable at ω0 = 800 (bisection in log δ)
     k0, _ = kappa_range()
-    lo, hi = 3.0, 7.0
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if certify_margin("pd", 800.0, 10**mid, certify=False).tau_max_s > tau_m_s:
-            hi = mid
-        else:
-            lo = mid
-    return rows, 10**hi, pd_omega0_limit_closed_form(tau_m_s, k0)
+    # pred: log10 δ still too small (unstable); the boundary's upper end is the smallest good δ
+    br = bisect_boundary(lambda x: not certify_margin("pd", 800.0, 10**x,
+                                                      certify=False).tau_max_s > tau_m_s,
+                         3.0, 7.0, max_iter=40)
+    return rows, 10**br.hi, pd_omega0_limit_closed_form(tau_m_s, k0)
 
 
 def main(argv=None) -> int:
