@@ -16,6 +16,7 @@ import functools
 import hashlib
 import json
 import math
+import threading
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -66,12 +67,16 @@ def _imported_modules(name: str, path: Path) -> set[str]:
     return {m for m in out if m.split(".")[0] in _FOLLOW}
 
 
+_PARSE_LOCK = threading.Lock()   # ast.parse is not thread-safe in CPython 3.11 (run in threads)
+
+
 def source_files(entry_modules) -> list[Path]:
     """Source files of ``entry_modules`` and of every rtverify/lmi module they import.
 
     The import graph is followed transitively by parsing the sources (``ast``), so imports
     inside functions count too; importing ``a.b.c`` also runs the ``__init__`` of ``a`` and
-    ``a.b``, which are included.
+    ``a.b``, which are included. The file list is computed once per process (as the salt
+    itself), under a lock.
 
     Parameters
     ----------
@@ -83,6 +88,12 @@ def source_files(entry_modules) -> list[Path]:
     list of Path
         Sorted by path.
     """
+    with _PARSE_LOCK:
+        return list(_source_files(tuple(entry_modules)))
+
+
+@functools.lru_cache(maxsize=16)
+def _source_files(entry_modules: tuple) -> tuple:
     seen: dict[str, Path] = {}
     todo = list(entry_modules)
     while todo:
@@ -97,7 +108,7 @@ def source_files(entry_modules) -> list[Path]:
                 continue                            # an attribute, not a module
             seen[mod] = f
             todo.extend(_imported_modules(mod, f))
-    return sorted(set(seen.values()))
+    return tuple(sorted(set(seen.values())))
 
 
 def source_digest(entry_modules) -> str:

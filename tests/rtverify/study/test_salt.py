@@ -58,3 +58,17 @@ def test_changing_an_lmi_source_invalidates_rows(tmp_path):
     cert = tmp_path / "rtverify" / "certify" / "_margin.py"
     cert.write_text(cert.read_text() + "\n# a change in certify\n")
     assert _keys(tmp_path)[1] != after[1]
+
+
+def test_salt_is_thread_safe():
+    """reproduce computes salts in threads; ast.parse must not run concurrently (CPython 3.11)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from rtverify.study import _spec
+
+    _spec._source_files.cache_clear()
+    entries = [("rtverify.refute._run",), ("rtverify.certify", "rtverify.study._study"),
+               _SALT_ENTRIES] * 4
+    with ThreadPoolExecutor(max_workers=6) as ex:
+        out = list(ex.map(_spec.source_digest, entries))
+    assert out == [_spec.source_digest(e) for e in entries]
