@@ -1,4 +1,4 @@
-"""Benchmark: H∞ synthesis of the paper's mixed-sensitivity plant (SPEC §4, G = 1/s²).
+"""Benchmark: H∞ synthesis of the paper's mixed-sensitivity plant (paper §4, G = 1/s²).
 
 Times, on one plant and in one run,
 
@@ -35,6 +35,7 @@ import control
 import numpy as np
 import scipy.optimize
 
+from lmi.bisection import bisect_boundary
 from lmi.norms import hinf_norm_hamiltonian, is_hurwitz
 from lmi.plant import lft_lower, mixsyn_plant
 from lmi.riccati import hinf_riccati_test, riccati_optimal_gamma
@@ -56,7 +57,7 @@ def bandwidth(omega0):
 
 
 def paper_plant(omega0, rho, *, eps, w2, m1=2, m3=1):
-    """SPEC §4 weights; G = 1/(s - eps ω0)²; W2 = w2/ω0²."""
+    """The paper's §4 weights; G = 1/(s - eps ω0)²; W2 = w2/ω0²."""
     s = control.tf("s")
     w1 = omega0 / (10.0 ** (3 + m1)) ** (1.0 / m1)
     W1 = rho * (omega0 / w1) ** m1 * (s / (2 * omega0) + 1) ** m1 / (s / w1 + 1) ** m1
@@ -212,17 +213,11 @@ def main(argv=None):
     bis = maximize_parameter(lambda r: paper_plant(args.omega0, r, eps=args.eps, w2=args.w2),
                              0.05, 5.0, gamma=1.0, rtol=1e-4)
     t_bis = time.perf_counter() - t0
-    lo, hi = 0.05, 5.0
     t0 = time.perf_counter()
-    n_ric = 0
-    while hi / lo > 1 + 1e-4:
-        mid = math.sqrt(lo * hi)
-        n_ric += 1
-        if hinf_riccati_test(paper_plant(args.omega0, mid, eps=args.eps, w2=args.w2),
-                             gamma=1.0):
-            lo = mid
-        else:
-            hi = mid
+    br = bisect_boundary(lambda r: bool(hinf_riccati_test(paper_plant(args.omega0, r, eps=args.eps,
+                                                                      w2=args.w2), gamma=1.0)),
+                         0.05, 5.0, rtol=1e-4, geometric=True, ratio_stop=True)
+    lo, n_ric = br.lo, br.iterations
     t_ric = time.perf_counter() - t0
     summary = {
         "plant": {"omega0_rad_s": args.omega0, "rho": args.rho, "eps": args.eps, "w2": args.w2,
