@@ -38,6 +38,9 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_LIMITS = None       # the worker's threadpoolctl limits (kept for the process lifetime)
+
+
 def _exit_with_parent(parent_pid: int) -> None:
     """Block until the parent process is gone, then end this worker at once."""
     parent = multiprocessing.parent_process()
@@ -54,13 +57,19 @@ def _exit_with_parent(parent_pid: int) -> None:
 def _limit_threads(n_threads: int, parent_pid: int | None = None) -> None:
     """Worker initializer: share the cores between the worker processes; die with the parent.
 
-    Sets the thread count of numba's parallel kernel (the simulator runs its scenarios in
-    parallel threads) and of BLAS/OpenMP before they are imported in the worker, and starts
-    the watchdog thread that ends the worker when ``parent_pid`` is gone.
+    Loads numpy's and scipy's BLAS, then caps every native thread pool threadpoolctl knows
+    (BLAS, OpenMP) and numba's (the simulator runs its scenarios in parallel threads), and
+    starts the watchdog thread that ends the worker when ``parent_pid`` is gone.
     """
-    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                "MKL_NUM_THREADS"):
-        os.environ[var] = str(n_threads)
+    global _LIMITS
+    import numba
+    import numpy  # noqa: F401 - load BLAS before limiting it
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    # numba first: starting its threading layer may load an OpenMP runtime
+    numba.set_num_threads(max(1, min(int(n_threads), numba.config.NUMBA_NUM_THREADS)))
+    _LIMITS = threadpool_limits(limits=int(n_threads))
     if parent_pid is not None:
         threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
                          name="rtverify-parent-watchdog").start()
