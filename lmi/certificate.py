@@ -9,8 +9,13 @@ must be positive definite.  :meth:`Certificate.verify` re-evaluates every builde
   the inertia is unchanged), and
 * in exact rational arithmetic (``exact=True``): the data and variable values are converted
   to :class:`fractions.Fraction` (floats are dyadic rationals, so this is exact), ``F`` is
-  rebuilt exactly, and ``D F D - margin I`` is shown positive definite by fraction-free
-  Gaussian elimination (Bareiss): all leading principal minors are positive (Sylvester).
+  rebuilt exactly, and ``F`` (or ``D F D - margin I`` for an explicit margin) is shown
+  positive definite by fraction-free Gaussian elimination (Bareiss): all leading principal
+  minors are positive (Sylvester).  The exact result decides.  By default it proves the
+  strict inequality ``F > 0`` the theorems need: the float64 margin only absorbs rounding in
+  evaluating ``F``, so every certificate that passes the float check passes the exact one
+  unless that rounding exceeded the margin (then the float check was wrong, and the exact
+  one says so).
 
 Status values: ``"certified"`` (solver reported ``optimal`` *and* the float re-check passed),
 ``"not_certified"`` (values present but the re-check failed, or the solve was only
@@ -262,15 +267,22 @@ class Certificate:
         exact : bool
             If True, prove ``D F D - margin I > 0`` in exact rational arithmetic (only for
             LMIs of size up to :data:`EXACT_MAX_SIZE`; larger ones raise ``ValueError``);
-            the exact result then decides, also where the float64 check failed.
+            the exact result then decides, also where the float64 check failed (a badly
+            conditioned but valid certificate).
         margin : float, optional
-            Margin on ``lambda_min(D F D)``; default: the certificate's ``margin``.
+            Margin on ``lambda_min(D F D)``.  Default: the certificate's ``margin`` for the
+            float64 check, and 0 for the exact one, which then proves the strict
+            inequality ``F > 0`` itself — what the theorems need.  The float64 margin only
+            absorbs rounding in evaluating ``F``, so the exact check accepts every
+            certificate the float64 check accepts unless that rounding exceeded the margin
+            (then the float64 check was wrong).  An explicit ``margin`` is imposed exactly.
 
         Returns
         -------
         Verification
             Truthy iff all LMIs passed.
         """
+        explicit = margin is not None
         margin = self.margin if margin is None else float(margin)
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"`margin` must be a finite non-negative float, got {margin}")
@@ -291,7 +303,10 @@ class Certificate:
             exps[name] = e
             Fs = _apply_pow2(F, e, False)
             Fs = 0.5 * (Fs + Fs.T)
-            lam = float(np.linalg.eigvalsh(Fs)[0]) if Fs.size else float("inf")
+            try:
+                lam = float(np.linalg.eigvalsh(Fs)[0]) if Fs.size else float("inf")
+            except np.linalg.LinAlgError:
+                lam = float("nan")
             mins[name] = lam
             if not lam >= margin:
                 failed.append(name)
@@ -302,14 +317,16 @@ class Certificate:
             if big:
                 raise ValueError(f"exact verification limited to size {EXACT_MAX_SIZE}; "
                                  f"LMIs {big} are larger")
+            margin = margin if explicit else 0.0
             failed = []
             Fe = self.matrices(exact=True)
             m = Fraction(margin)
             for name, F in Fe.items():
-                Fs = _apply_pow2(F, exps[name], True)
-                Fm = Fs - m * exact_xp.eye(Fs.shape[0])
+                if m:
+                    Fs = _apply_pow2(F, exps[name], True)
+                    F = Fs - m * exact_xp.eye(Fs.shape[0])
                 try:
-                    ok, _ = is_positive_definite_exact(Fm)
+                    ok, _ = is_positive_definite_exact(F)
                 except ValueError:
                     ok = False
                 if not ok:

@@ -1,4 +1,4 @@
-"""The ``rtverify`` command (CLI contract of DESIGN.md).
+"""The ``rtverify`` command (the CLI contract, docs/architecture.md).
 
 Every command that computes numbers accepts ``--json`` and then prints exactly one JSON object
 on stdout (SI units). Bad arguments exit with status 2 and a one-line message on stderr that
@@ -136,10 +136,6 @@ def cmd_simulate(args) -> int:
     row = res.row(0)
     # the one instability rule: SimulationResult.classify (diverged, contact lost, growing)
     status = row["status"]
-    if status == "unresolved":
-        raise UsageError(f"argument --dt: the run diverges at dt = {res.dt_s:g} s but not at "
-                         f"dt/4: the step is outside the integrator's stability region for "
-                         f"this loop; use --dt {res.dt_s / 4:g} or smaller")
     stable = status == "stable"
     metrics = ("rms_position_m", "rms_force_N", "rms_position_euclid_m", "max_position_m",
                "max_force_N")

@@ -37,7 +37,8 @@ import numpy as np
 
 from lmi.exact import routh_unstable_count
 from lmi.exact import to_sympy_rational as _rat
-from rtverify.certify._margin import _exact_polys, _loop_affine, _max_re
+from rtverify.certify._crossings import _loop_affine, _max_re
+from rtverify.certify._exact_margin import _exact_polys
 from rtverify.controller import ForceController
 
 __all__ = ["FrozenBoxCertificate", "frozen_box_certificate", "segment_crossing_free",
@@ -69,6 +70,21 @@ def _combine(cs, ws):
     return [sum((w * c[k] for c, w in zip(cs, ws)), Fraction(0)) for k in range(len(cs[0]))]
 
 
+def _segment_resultant(ca, cb):
+    """Res_u(E, O)(λ) of q_a + λ q_b (sympy Poly in λ), or None when E or O vanishes."""
+    import sympy as sp
+
+    deg = len(ca) - 1
+    lam, u = sp.symbols("lam u")
+    cc = [_rat(a) + lam * _rat(b) for a, b in zip(ca[::-1], cb[::-1])]
+    E = sp.Poly(sum(cc[k] * (-1) ** (k // 2) * u ** (k // 2) for k in range(0, deg + 1, 2)), u)
+    O = sp.Poly(sum(cc[k] * (-1) ** ((k - 1) // 2) * u ** ((k - 1) // 2)
+                    for k in range(1, deg + 1, 2)), u)
+    if O.is_zero or E.is_zero:
+        return None
+    return sp.Poly(sp.resultant(E, O, u), lam)
+
+
 def segment_crossing_free(ca, cb) -> dict:
     """Exact test that q_a + λ q_b has no root on the imaginary axis for any λ ∈ [0, 1].
 
@@ -87,21 +103,12 @@ def segment_crossing_free(ca, cb) -> dict:
     """
     import sympy as sp
 
-    deg = len(ca) - 1
-    lam, u = sp.symbols("lam u")
     asc_a, asc_b = ca[::-1], cb[::-1]
-    cc = [_rat(a) + lam * _rat(b) for a, b in zip(asc_a, asc_b)]
-    E = sp.Poly(sum(cc[k] * (-1) ** (k // 2) * u ** (k // 2) for k in range(0, deg + 1, 2)), u)
-    O = sp.Poly(sum(cc[k] * (-1) ** ((k - 1) // 2) * u ** ((k - 1) // 2)
-                    for k in range(1, deg + 1, 2)), u)
     c0a, c0b = asc_a[0], asc_a[0] + asc_b[0]
     const_ok = (c0a != 0 and c0b != 0 and (c0a > 0) == (c0b > 0))
     out = {"constant_term_ok": bool(const_ok)}
-    if O.is_zero or E.is_zero:
-        out.update(free=None, resultant_roots=None, resultant_degree=-1, crossing_lambdas=[])
-        return out
-    res = sp.Poly(sp.resultant(E, O, u), lam)
-    if res.is_zero:
+    res = _segment_resultant(ca, cb)
+    if res is None or res.is_zero:
         out.update(free=None, resultant_roots=None, resultant_degree=-1, crossing_lambdas=[])
         return out
     n_roots = int(res.count_roots(0, 1))
@@ -316,17 +323,8 @@ def triangle_margin_certificate(controller: ForceController, tau_lo_s: float,
 
 def _count_open_left(ca, cb) -> int | None:
     """Real roots in (0, 1] of the λ-resultant of q_a + λ q_b (λ = 0 excluded)."""
-    import sympy as sp
-
-    deg = len(ca) - 1
-    lam, u = sp.symbols("lam u")
-    asc_a, asc_b = ca[::-1], cb[::-1]
-    cc = [_rat(a) + lam * _rat(b) for a, b in zip(asc_a, asc_b)]
-    E = sp.Poly(sum(cc[k] * (-1) ** (k // 2) * u ** (k // 2) for k in range(0, deg + 1, 2)), u)
-    O = sp.Poly(sum(cc[k] * (-1) ** ((k - 1) // 2) * u ** ((k - 1) // 2)
-                    for k in range(1, deg + 1, 2)), u)
-    res = sp.Poly(sp.resultant(E, O, u), lam)
-    if res.is_zero:
+    res = _segment_resultant(ca, cb)
+    if res is None or res.is_zero:
         return None
     cnt = int(res.count_roots(0, 1))
     if res.eval(0) == 0:

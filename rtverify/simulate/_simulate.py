@@ -1,4 +1,4 @@
-"""Batched fixed-step simulation of the hybrid closed loop and the RMS metrics of SPEC §5."""
+"""Batched fixed-step simulation of the hybrid closed loop and the RMS metrics of paper Sec. 5."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from rtverify._validate import check_positive
-from rtverify.controller import ForceController
+from rtverify.controller import ForceController, as_force_controller
 from rtverify.closedloop._kernel import pack_params
 from rtverify.model import StudyParams, inverse_kinematics
 from rtverify.simulate._integrator import HermiteStepper
@@ -26,8 +26,8 @@ class Scenario:
 
     Parameters
     ----------
-    controller : ForceController
-        The SISO force controller v = K(s) e_F.
+    controller : ForceController, control.StateSpace, control.TransferFunction or (A, B, C, D)
+        The SISO force controller v = K(s) e_F (coerced to a ForceController at the edge).
     tau_m_s : float or None
         Drive time constant τ_m (s), > 0 (evaluation model); ``None`` simulates the design
         model (no drive lag, f = τ).
@@ -40,9 +40,7 @@ class Scenario:
     label: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.controller, ForceController):
-            raise TypeError("`controller` must be a ForceController, got "
-                            f"{type(self.controller).__name__}")
+        object.__setattr__(self, "controller", as_force_controller(self.controller))
         if self.tau_m_s is not None:
             check_positive("tau_m_s", self.tau_m_s)
 
@@ -70,8 +68,8 @@ class SimulationOptions:
         Growth-test floor (N): a deviation from periodicity at or below this counts as
         settled, never as growth (see ``SimulationResult.classify``). Default 1e-3.
     refine_divergence : bool
-        Re-run a diverged scenario at a quarter of the step; ``diverged`` is reported only
-        if it diverges there too, else ``unresolved`` (default True).
+        Re-run a diverged scenario at a quarter of the step and report that run instead;
+        ``diverged`` then means it diverged at both steps (default True).
     """
 
     t_end_s: float = 2.0
@@ -142,9 +140,9 @@ class SimulationResult:
         Growth-test floor of the options (N).
     t_end_s : float
         Horizon (s).
-    divergence_confirmed : ndarray of bool or None
-        For diverged runs: whether the run diverged at a quarter of the step too (None
-        when ``refine_divergence`` was off).
+    refined : ndarray of bool
+        The scenario diverged at its step and its reported result is the re-run at a
+        quarter of that step (``dt_used_s``).
     dt_used_s : ndarray
         Step actually used per scenario (s): ``dt_s`` or ``dt_s``/m for a fast drive lag.
     """
@@ -168,7 +166,7 @@ class SimulationResult:
     late_deviation_N: np.ndarray = field(default=None, repr=False)
     settle_N: float = 1.0e-3
     t_end_s: float = 2.0
-    divergence_confirmed: np.ndarray = field(default=None, repr=False)
+    refined: np.ndarray = field(default=None, repr=False)
     dt_used_s: np.ndarray = field(default=None, repr=False)
 
     @property
@@ -185,9 +183,7 @@ class SimulationResult:
         """The instability rule: one ``rtverify.status.Status`` value per scenario.
 
         * ``diverged``: non-finite state or an error beyond the thresholds of
-          ``SimulationOptions``, confirmed at a quarter of the step;
-        * ``unresolved``: diverged at the step but not at a quarter of it (the integrator
-          failed, no verdict on the loop);
+          ``SimulationOptions``, at the step and again at a quarter of it;
         * ``contact_lost``: bounded, but the penetration reached zero in [0, t_end];
         * ``growing``: the deviation from the 1-periodic steady state grows from one whole
           task period to the next;
@@ -239,8 +235,6 @@ class SimulationResult:
         out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
         out[alive & grow] = Status.GROWING.value
         out[alive & self.contact_lost] = Status.CONTACT_LOST.value
-        if self.divergence_confirmed is not None:
-            out[~alive & ~self.divergence_confirmed] = Status.UNRESOLVED.value
         return np.array(out, dtype=str)
 
     def row(self, i: int) -> dict:
@@ -263,7 +257,7 @@ class SimulationResult:
 
 
 def initial_state(params: StudyParams) -> tuple[np.ndarray, np.ndarray]:
-    """Initial joint state on the desired trajectory (SPEC §5).
+    """Initial joint state on the desired trajectory (paper Sec. 5).
 
     The end effector starts at ψ_d(0) with the penetration that gives the desired force
     (radius R_d − F_n/K_e) and the desired velocity ẋ_d(0).
@@ -416,6 +410,18 @@ def _step_factor(h: float, tau_m_s: float | None) -> int:
     return max(1, int(math.ceil(h / (LAG_STEP_BOUND * tau_m_s) - 1e-9)))
 
 
+def _scatter(out, idx, o):
+    """Write the kernel outputs ``o`` of the scenarios ``idx`` into the batch arrays ``out``."""
+    for k in ("rec_et", "rec_eF", "rec_x"):
+        out[k][:, idx] = o[k]
+    for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
+        out[k][idx] = o[k]
+    out["final"][idx] = 0.0
+    out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
+    out["deviation"][idx] = np.nan
+    out["deviation"][np.ix_(idx, np.arange(o["deviation"].shape[1]))] = o["deviation"]
+
+
 def _merge(parts, N, n_ctrl):
     """Scatter per-group kernel outputs (index arrays, outputs) into batch arrays."""
     first = parts[0][1]
@@ -430,12 +436,7 @@ def _merge(parts, N, n_ctrl):
         "late_dev": np.full(N, np.nan), "period": first["period"],
     }
     for idx, o in parts:
-        for k in ("rec_et", "rec_eF", "rec_x"):
-            out[k][:, idx] = o[k]
-        for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
-            out[k][idx] = o[k]
-        out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
-        out["deviation"][np.ix_(idx, np.arange(o["deviation"].shape[1]))] = o["deviation"]
+        _scatter(out, idx, o)
     return out
 
 
@@ -458,10 +459,10 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
       scenario whose τ_m is below ``options.dt_s / 2`` is run at the step h/m with the
       smallest integer m such that h/m ≤ 2 τ_m (same sample times, metric window and
       recording; ``dt_used_s`` reports it). More than 5·10⁷ steps are refused (ValueError);
-    * a scenario that diverges is re-run at a quarter of its step and reported
-      ``diverged`` only if it diverges there too (with the refined divergence time);
-      otherwise its status is ``unresolved``: the step, not the loop, failed (choose a
-      smaller ``dt_s``).
+    * a scenario that diverges is re-run at a quarter of its step, and that run is
+      reported instead (``refined``, ``dt_used_s``): ``diverged`` means it diverged at both
+      steps; a loop that only the coarse step made diverge gets its verdict from the
+      refined run.
 
     Parameters
     ----------
@@ -520,17 +521,18 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         sub = tuple(scenarios[i] for i in idx)
         parts.append((idx, _run(sub, params, opt, h / m, n_steps * m, stride * m)))
     out = _merge(parts, N, n_ctrl)
-    diverged_at = out["diverged_at"]
-    confirmed = None
+    refined = np.zeros(N, dtype=bool)
     if opt.refine_divergence:
-        confirmed = np.ones(N, dtype=bool)
-        for i in np.flatnonzero(~np.isnan(diverged_at)):
-            m = int(factors[i]) * REFINE_FACTOR
-            fine = _run(scenarios[i:i + 1], params, opt, h / m, n_steps * m, 0)
-            if np.isnan(fine["diverged_at"][0]):
-                confirmed[i] = False
-            else:
-                diverged_at[i] = fine["diverged_at"][0]
+        bad = np.flatnonzero(~np.isnan(out["diverged_at"]))
+        for m in sorted(set(factors[bad].tolist())):   # one batch per step factor
+            idx = bad[factors[bad] == m]
+            mm = int(m) * REFINE_FACTOR
+            fine = _run(tuple(scenarios[i] for i in idx), params, opt, h / mm, n_steps * mm,
+                        stride * mm)
+            _scatter(out, idx, fine)
+            factors[idx] = mm
+            refined[idx] = True
+    diverged_at = out["diverged_at"]
     alive = np.isnan(diverged_at)
     acc = out["metrics"][:, :3].T
     mx = out["metrics"][:, 3:].T
@@ -557,7 +559,7 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         final_state=out["final"], trajectories=rec,
         deviation_N=out["deviation"], period_s=out["period"],
         extension_diverged=out["ext_diverged"], late_deviation_N=out["late_dev"], settle_N=opt.settle_N, t_end_s=opt.t_end_s,
-        divergence_confirmed=confirmed, dt_used_s=hs,
+        refined=refined, dt_used_s=hs,
     )
     object.__setattr__(res, "status", res.classify())
     return res
