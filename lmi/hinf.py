@@ -778,6 +778,9 @@ def _finish_hinf(ws, pp: _Prepared, gamma_b, gamma_opt, solver_options, margin, 
     reasons = []
     if not stable:
         reasons.append("reconstructed closed loop is not stable")
+    elif gcl is None:
+        reasons.append("closed-loop H-infinity norm could not be computed (Hamiltonian "
+                       "route failed)")
     elif gcl > limit:
         reasons.append(f"closed-loop norm {gcl:.6g} exceeds γ = {gamma_b:.6g}")
     elif cl_cert is None or not cl_cert.certified:
