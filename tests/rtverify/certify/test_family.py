@@ -45,3 +45,30 @@ def test_family_bad_input():
         family(0)
     with pytest.raises(ValueError, match="kinds"):
         family(3, kinds=("nope",))
+
+
+def test_docs_family_counts_match_the_results_file():
+    """docs/certify.md quotes the family counts from docs/results/certify_family.json; the
+    counts must equal a recount of that file's rows (truth vs decision)."""
+    import json
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    res = json.loads((root / "docs" / "results" / "certify_family.json").read_text())
+    rows, c = res["rows"], res["counts"]
+    traps = [r for r in rows if r["truth_unstable"]]
+    stable = [r for r in rows if not r["truth_unstable"]]
+    assert c["false_certificates_decision"] == sum(r["decision"] == "certified" for r in traps)
+    assert c["stable_certified_decision"] == sum(r["decision"] == "certified" for r in stable)
+    assert c["traps_unstable_decision"] == sum(r["decision"] == "unstable" for r in traps)
+    text = (root / "docs" / "certify.md").read_text()
+    quoted = re.search(r"<!-- family-counts -->(.*?)<!-- /family-counts -->", text).group(1)
+    expect = (f"{c['n']} members, {c['truly_stable']} truly stable and {c['traps']} traps; "
+              f"false certificates: {c['false_certificates_frozen']} (frozen route) and "
+              f"{c['false_certificates_decision']} (decision); truly stable certified: "
+              f"{c['stable_certified_decision']} of {c['truly_stable']} (decision); traps found "
+              f"unstable: {c['traps_unstable_decision']} of {c['traps']}")
+    assert quoted == expect
+    assert c["false_certificates_decision"] == 0
+    assert c["stable_certified_decision"] >= 0.95 * c["truly_stable"]
