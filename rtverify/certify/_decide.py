@@ -31,15 +31,13 @@ import numpy as np
 import scipy.linalg as sla
 
 from rtverify.certify._edge import frozen_box_certificate
-from rtverify.certify._linear import kappa_range, kappa_rate_bound
-from rtverify.certify._linear import normal_axis_affine
+from rtverify.certify._linear import kappa_range, kappa_rate_bound, normal_axis_affine
 from rtverify.certify._margin import margin_over_kappa
 from rtverify.controller import as_force_controller
 
 __all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S"]
 
 DEFAULT_TAU_RANGE_S = (1.0 / 800.0, 1.0 / 200.0)
-_SDPA_OPTIONS = {"solver": "SDPA", "mpfPrecision": 256, "lambdaStar": 1e10, "print": "no"}
 
 
 @dataclass(frozen=True)
