@@ -48,14 +48,14 @@ def test_family_bad_input():
 
 
 def test_docs_family_counts_match_the_results_file():
-    """docs/certify.md quotes the family counts from docs/results/certify_family.json; the
+    """docs/certify.md quotes the family counts from docs/data/certify_family.json; the
     counts must equal a recount of that file's rows (truth vs decision)."""
     import json
     import re
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[3]
-    res = json.loads((root / "docs" / "results" / "certify_family.json").read_text())
+    res = json.loads((root / "docs" / "data" / "certify_family.json").read_text())
     rows, c = res["rows"], res["counts"]
     traps = [r for r in rows if r["truth_unstable"]]
     stable = [r for r in rows if not r["truth_unstable"]]
