@@ -31,6 +31,11 @@ class UsageError(Exception):
     """A bad argument detected after parsing (exit status 2)."""
 
 
+#: Accepted ranges of the physical arguments (SI units): beyond them the models are
+#: meaningless or the arithmetic overflows, so they are refused up front with the range.
+_RANGES = {"--omega0": (1e-3, 1e7), "--tau-m": (1e-9, 10.0), "--tau-m-range": (1e-9, 10.0)}
+
+
 def _positive(name: str, *, allow_inf: bool = False):
     def parse(text: str) -> float:
         try:
@@ -40,6 +45,11 @@ def _positive(name: str, *, allow_inf: bool = False):
         if math.isnan(value) or (math.isinf(value) and not allow_inf) or value <= 0:
             rng = "(0, inf]" if allow_inf else "(0, inf)"
             raise argparse.ArgumentTypeError(f"{name} must be in {rng}, got {text!r}")
+        if name in _RANGES:
+            lo, hi = _RANGES[name]
+            if not lo <= value <= hi:
+                raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}], got "
+                                                 f"{text!r}")
         return value
     parse.__name__ = name
     return parse
@@ -174,6 +184,9 @@ def cmd_design(args) -> int:
     if args.delta is not None:
         if args.controller != "pd":
             raise UsageError("argument --delta: only applies to --controller pd")
+        if math.isinf(args.delta):
+            raise UsageError("argument --delta: design needs a finite delta in (0, inf) rad/s "
+                             "(inf, the ideal PD, has no proper realisation to print)")
         options["delta_rad_s"] = args.delta
     res = design_controller(args.controller, args.omega0, **options)
     K = res.controller
@@ -234,6 +247,8 @@ def cmd_certify(args) -> int:
                          "(or give --controller-file)")
     if args.tau_m_range is not None:
         raise UsageError("argument --tau-m-range: only with --controller-file")
+    if args.delta is not None and args.controller != "pd":
+        raise UsageError("argument --delta: only applies to --controller pd")
     from rtverify.certify import certify_margin
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
@@ -267,6 +282,8 @@ def cmd_limit(args) -> int:
                  f"tau_m_max = {worst.tau_max_s:.6g} s over all configurations ({worst.status})"]
         _emit(args, payload, lines)
         return 0
+    if args.delta is not None and args.controller != "pd":
+        raise UsageError("argument --delta: only applies to --controller pd")
     from rtverify.certify import stability_limit
     res = stability_limit(args.controller, args.tau_m, delta_rad_s=args.delta)
     keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
@@ -293,6 +310,7 @@ def cmd_reproduce(args) -> int:
         from rtverify.pipeline import reproduce
     except ImportError:
         raise UsageError("argument command: 'reproduce' is not yet available") from None
+    _check_out_dir(args.out)
     try:
         result = reproduce(args.out, jobs=args.jobs, scheduler=args.scheduler,
                            progress=not args.json)
@@ -309,11 +327,32 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def _check_out_dir(out) -> None:
+    """``--out`` must name a directory that exists or can be created, and is writable."""
+    import os
+    from pathlib import Path
+
+    if not str(out).strip():
+        raise UsageError("argument --out: must be a non-empty directory path")
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"argument --out: {str(out)!r} exists and is not a directory")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"argument --out: cannot create {str(out)!r}: {exc.strerror}") from None
+    if not os.access(p, os.W_OK):
+        raise UsageError(f"argument --out: {str(out)!r} is not writable")
+
+
 def cmd_refute(args) -> int:
     try:
         from rtverify.pipeline import refute
     except ImportError:
         raise UsageError("argument command: 'refute' is not yet available") from None
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
+    _check_out_dir(args.out)
     summary = refute(args.out, jobs=args.jobs)
     payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
     _emit(args, payload, [_io.dumps(payload, indent=2)])
