@@ -25,10 +25,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 import scipy.linalg as sla
 
+from lmi.exact import rational_inverse, rational_matmul
 from rtverify.certify._linear import normal_axis_affine
 from rtverify.closedloop import ForceController
 
@@ -126,47 +128,16 @@ def _transformed(controller, k0, k1, Ke):
 
 
 # ------------------------------------------------------------------ exact-similarity coordinates
-def _frac_matrix(M):
-    from fractions import Fraction
-    return [[Fraction(float(x)) for x in row] for row in np.asarray(M, float)]
-
-
-def _frac_inverse(M):
-    """Exact inverse of a float matrix (Gauss–Jordan in rationals); None if singular."""
-    from fractions import Fraction
-    n = len(M)
-    a = [row[:] + [Fraction(int(i == j)) for j in range(n)] for i, row in enumerate(M)]
-    for k in range(n):
-        piv = max(range(k, n), key=lambda i: abs(a[i][k]))
-        if a[piv][k] == 0:
-            return None
-        a[k], a[piv] = a[piv], a[k]
-        pk = a[k][k]
-        a[k] = [x / pk for x in a[k]]
-        for i in range(n):
-            if i != k and a[i][k] != 0:
-                f = a[i][k]
-                a[i] = [x - f * y for x, y in zip(a[i], a[k])]
-    return [row[n:] for row in a]
-
-
-def _frac_mul(X, Y):
-    n, m, p = len(X), len(Y), len(Y[0])
-    return [[sum(X[i][k] * Y[k][j] for k in range(m) if X[i][k] and Y[k][j]) for j in range(p)]
-            for i in range(n)]
-
-
 def _exact_similarity(mats, T, scale):
     """fl(T M T⁻¹ / scale) for each M, with T⁻¹ and the products exact (one rounding)."""
-    from fractions import Fraction
-    Tf = _frac_matrix(T)
-    Ti = _frac_inverse(Tf)
+    Tf = np.asarray(T, float)
+    Ti = rational_inverse(Tf)
     if Ti is None:
         raise np.linalg.LinAlgError("singular transform")
     sc = Fraction(float(scale))
     out = []
     for M in mats:
-        R = _frac_mul(_frac_mul(Tf, _frac_matrix(M)), Ti)
+        R = rational_matmul(rational_matmul(Tf, np.asarray(M, float)), Ti)
         out.append(np.array([[float(x / sc) for x in row] for row in R]))
     return out
 
