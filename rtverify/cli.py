@@ -220,13 +220,7 @@ def cmd_certify_file(args) -> int:
     if rng[0] > rng[1]:
         raise UsageError(f"argument --tau-m-range: LO must be <= HI, got {rng[0]:g} {rng[1]:g}")
     res = certify_loop(K, rng)
-    d = res.as_dict()
-    payload = {"status": d["status"], "tau_m_range_s": d["tau_m_range_s"],
-               "tau_max_s": d["tau_max_s"], "tau_max_status": d["tau_max_status"],
-               "routes": d["routes"], "witness": d["witness"], "reason": d["reason"],
-               "kappa_range_1_s2": d["kappa_range_1_s2"],
-               "kappa_rate_1_s3": d["kappa_rate_1_s3"], "order": int(K.order),
-               "wall_s": d["wall_s"]}
+    payload = {**res.as_dict(), "order": int(K.order)}
     lines = [f"controller file (order {K.order}) over tau_m in [{rng[0]:.6g}, {rng[1]:.6g}] s "
              f"and all configurations: {res.status.upper()}",
              f"  frozen worst-configuration margin tau_max = {res.tau_max_s:.6g} s "

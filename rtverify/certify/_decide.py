@@ -32,7 +32,9 @@ import scipy.linalg as sla
 
 from rtverify.certify._edge import frozen_box_certificate
 from rtverify.certify._linear import kappa_range, kappa_rate_bound, normal_axis_affine
+from rtverify.certify._lmi import static_response_transform
 from rtverify.certify._margin import margin_over_kappa
+from rtverify._io import to_jsonable
 from rtverify.controller import as_force_controller
 
 __all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S"]
@@ -81,21 +83,12 @@ class LoopCertificate:
 
     def as_dict(self) -> dict:
         """JSON-ready dictionary (floats in SI units, non-finite as None)."""
-        def clean(v):
-            if isinstance(v, float) and not math.isfinite(v):
-                return None
-            if isinstance(v, dict):
-                return {k: clean(x) for k, x in v.items()}
-            if isinstance(v, (list, tuple)):
-                return [clean(x) for x in v]
-            if isinstance(v, (np.floating, np.integer)):
-                return clean(v.item())
-            return v
-        return clean({"status": self.status, "tau_m_range_s": list(self.tau_m_range_s),
-                      "kappa_range_1_s2": list(self.kappa_range_1_s2),
-                      "kappa_rate_1_s3": self.kappa_rate_1_s3, "tau_max_s": self.tau_max_s,
-                      "tau_max_status": self.tau_max_status, "routes": self.routes,
-                      "witness": self.witness, "reason": self.reason, "wall_s": self.wall_s})
+        return to_jsonable({"status": self.status, "tau_m_range_s": self.tau_m_range_s,
+                            "kappa_range_1_s2": self.kappa_range_1_s2,
+                            "kappa_rate_1_s3": self.kappa_rate_1_s3, "tau_max_s": self.tau_max_s,
+                            "tau_max_status": self.tau_max_status, "routes": self.routes,
+                            "witness": self.witness, "reason": self.reason,
+                            "wall_s": self.wall_s}, nonfinite_to_none=True)
 
 
 def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
@@ -103,16 +96,15 @@ def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
 
     A00, A1 come from ``normal_axis_affine`` at κ = 0 (the float data of the realisation
     that is simulated), A2 = ∂A/∂κ = −e₃e₂ᵀ exactly. M = D⁻¹ T_z: the change of controller
-    state z' = z − z_ss(e) that removes the static response (``_lmi._transformed``) and a
+    state z' = z − z_ss(e) that removes the static response (``_lmi.static_response_transform``) and a
     power-of-two balancing D of the centre vertex. The Lyapunov route applies M exactly.
     """
     A00, A1 = normal_axis_affine(controller, 0.0, stiffness_N_per_m=Ke)
     A2 = np.zeros_like(A00)
     A2[2, 1] = -1.0
-    n = controller.order
-    Tz = np.eye(3 + n)
-    if n and np.linalg.cond(controller.A) < 1e12:
-        Tz[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
+    Tz = static_response_transform(controller, Ke)
+    if Tz is None:
+        Tz = np.eye(A00.shape[0])
     k0, k1 = kappa_interval
     mid = Tz @ (A00 + theta_mid * A1 + 0.5 * (k0 + k1) * A2) @ np.linalg.inv(Tz)
     _, (d, _) = sla.matrix_balance(mid, permute=False, separate=True)

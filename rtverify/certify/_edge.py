@@ -174,7 +174,7 @@ def _check_box(tau_interval_s, kappa_interval):
     return ta, tb, ka, kb
 
 
-def _witness_search(controller, lag, box, coeffs_at, n=9):
+def _witness_search(controller, lag, box, witness_at, n=9):
     """Float sweep of max Re λ over an n × n grid; exact Routh at the worst points."""
     ta, tb, ka, kb = box
     best = []
@@ -187,9 +187,9 @@ def _witness_search(controller, lag, box, coeffs_at, n=9):
     for re_, t, k in best[:3]:
         if re_ <= 0:
             break
-        cnt = routh_unstable_count(coeffs_at(Fraction(t), Fraction(k)))
-        if cnt is not None and cnt > 0:
-            return {"tau_m_s": t, "kappa_1_s2": k, "rhp_roots": int(cnt)}, mre
+        w = witness_at(Fraction(t), Fraction(k))
+        if w is not None:
+            return w, mre
     return None, mre
 
 
@@ -226,19 +226,29 @@ def frozen_box_certificate(controller: ForceController, tau_interval_s: tuple[fl
         return FrozenBoxCertificate(status, (ta, tb), (ka, kb), witness, edges or {}, mre,
                                     reason, time.perf_counter() - t0)
 
-    Ta, Tb, Ka, Kb = (Fraction(x) for x in (ta, tb, ka, kb))
-    vertices = [(Ta, Ka), (Ta, Kb), (Tb, Ka), (Tb, Kb)]
-    for t, k in vertices:
+    def witness_at(t, k):
+        """The exact witness {tau_m_s, kappa_1_s2, rhp_roots} if p(·; t, k) is unstable."""
         cnt = routh_unstable_count(at(t, k))
         if cnt is not None and cnt > 0:
-            return done("unstable", f"{cnt} right-half-plane root(s) at tau_m = {float(t):.6g} s, "
-                                    f"kappa = {float(k):.6g} 1/s^2 (exact Routh)",
-                        {"tau_m_s": float(t), "kappa_1_s2": float(k), "rhp_roots": int(cnt)})
-    n_a = routh_unstable_count(at(Ta, Ka))
-    # edges: constant κ (τ from τ_a to τ_b), constant τ (κ from κ_a to κ_b)
+            return {"tau_m_s": float(t), "kappa_1_s2": float(k), "rhp_roots": int(cnt)}
+        return None
+
+    def unstable(w, edges=None, mre=math.nan):
+        return done("unstable", f"{w['rhp_roots']} right-half-plane root(s) at tau_m = "
+                                f"{w['tau_m_s']:.6g} s, kappa = {w['kappa_1_s2']:.6g} 1/s^2 "
+                                "(exact Routh)", w, edges, mre)
+
+    Ta, Tb, Ka, Kb = (Fraction(x) for x in (ta, tb, ka, kb))
+    for t, k in [(Ta, Ka), (Ta, Kb), (Tb, Ka), (Tb, Kb)]:
+        w = witness_at(t, k)
+        if w is not None:
+            return unstable(w)
+    n_a = routh_unstable_count(at(Ta, Ka))       # 0, or None for a degenerate Routh array
+    # sides: constant κ (τ from τ_a to τ_b), constant τ (κ from κ_a to κ_b)
+    sides = {"kappa_lo": ((Ta, Ka), (Tb, Ka)), "kappa_hi": ((Ta, Kb), (Tb, Kb)),
+             "tau_lo": ((Ta, Ka), (Ta, Kb)), "tau_hi": ((Tb, Ka), (Tb, Kb))}
     edges = {}
-    for name, (pa, pb) in {"kappa_lo": ((Ta, Ka), (Tb, Ka)), "kappa_hi": ((Ta, Kb), (Tb, Kb)),
-                           "tau_lo": ((Ta, Ka), (Ta, Kb)), "tau_hi": ((Tb, Ka), (Tb, Kb))}.items():
+    for name, (pa, pb) in sides.items():
         qa = at(*pa)
         qb = [y - x for x, y in zip(qa, at(*pb))]
         if not any(qb):
@@ -249,26 +259,18 @@ def frozen_box_certificate(controller: ForceController, tau_interval_s: tuple[fl
         edges[name] = segment_crossing_free(qa, qb)
     if all(e["free"] for e in edges.values()) and n_a == 0:
         return done("certified", edges=edges)
-    witness, mre = _witness_search(controller, lag, box, at)
+    witness, mre = _witness_search(controller, lag, box, witness_at)
     if witness is not None:
-        return done("unstable", f"{witness['rhp_roots']} right-half-plane root(s) at "
-                                f"tau_m = {witness['tau_m_s']:.6g} s, kappa = "
-                                f"{witness['kappa_1_s2']:.6g} 1/s^2 (exact Routh)",
-                    witness, edges, mre)
+        return unstable(witness, edges, mre)
     # possible crossings on an edge: test exactly just beyond each isolated root
     for name, e in edges.items():
+        (t_a, k_a), (t_b, k_b) = sides[name]
         for lam in e.get("crossing_lambdas", []):
-            (t_a, k_a), (t_b, k_b) = {"kappa_lo": ((Ta, Ka), (Tb, Ka)), "kappa_hi": ((Ta, Kb), (Tb, Kb)),
-                                      "tau_lo": ((Ta, Ka), (Ta, Kb)), "tau_hi": ((Tb, Ka), (Tb, Kb))}[name]
             for dl in (Fraction(1, 10**6), -Fraction(1, 10**6)):
                 L = min(max(Fraction(lam) + dl, Fraction(0)), Fraction(1))
-                t, k = t_a + L * (t_b - t_a), k_a + L * (k_b - k_a)
-                cnt = routh_unstable_count(at(t, k))
-                if cnt is not None and cnt > 0:
-                    w = {"tau_m_s": float(t), "kappa_1_s2": float(k), "rhp_roots": int(cnt)}
-                    return done("unstable", f"{cnt} right-half-plane root(s) at tau_m = "
-                                            f"{float(t):.6g} s, kappa = {float(k):.6g} 1/s^2 "
-                                            "(exact Routh)", w, edges, mre)
+                w = witness_at(t_a + L * (t_b - t_a), k_a + L * (k_b - k_a))
+                if w is not None:
+                    return unstable(w, edges, mre)
     bad = [f"{n}: {e['resultant_roots']} resultant root(s)" if e["free"] is False and
            e["constant_term_ok"] else f"{n}: undecided" for n, e in edges.items() if not e["free"]]
     if n_a is None:

@@ -118,13 +118,24 @@ def _transformed(controller, k0, k1, Ke):
     """
     A0a, A1 = normal_axis_affine(controller, k0, stiffness_N_per_m=Ke)
     A0b, _ = normal_axis_affine(controller, k1, stiffness_N_per_m=Ke)
-    n = controller.order
-    if n and np.linalg.cond(controller.A) < 1e12:
-        T = np.eye(3 + n)
-        T[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
+    T = static_response_transform(controller, Ke)
+    if T is not None:
         Ti = np.linalg.inv(T)
         A0a, A1, A0b = T @ A0a @ Ti, T @ A1 @ Ti, T @ A0b @ Ti
     return A0a, A1, A0b
+
+
+def static_response_transform(controller, Ke):
+    """T with T[3:, 0] = A_K⁻¹ B_K K_e (z' = z − z_ss(e)), or None (static or near-singular A_K).
+
+    The similarity of ``_transformed``; states ``[x_n, ẋ_n, a_n, z]`` of ``normal_axis_affine``.
+    """
+    n = controller.order
+    if not (n and np.linalg.cond(controller.A) < 1e12):
+        return None
+    T = np.eye(3 + n)
+    T[3:, 0] = np.linalg.solve(controller.A, controller.B) * Ke
+    return T
 
 
 # ------------------------------------------------------------------ exact-similarity coordinates
