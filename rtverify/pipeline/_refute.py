@@ -27,7 +27,7 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
         ``refute_table.tex``, ``refute_tau_max.{png,pdf}``, ``refute_section.tex``; the cache
         in ``cache/``.
     jobs : int, optional
-        Worker processes for the simulations (default: all usable cores).
+        Worker processes for the certificates and simulations (default: all usable cores).
     candidates : sequence of str or Candidate, optional
         Default: every registered candidate. The order does not matter.
     tau_grid_s : sequence of float
@@ -38,7 +38,8 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     cache : bool
         Use the content-addressed cache under ``out_dir/cache``.
     lmi : bool
-        Run the LMI certificate (False: nobody qualifies; for quick looks only).
+        Run the rate-bounded Lyapunov route of ``certify_loop`` (False: nobody qualifies;
+        for quick looks only).
     convergence_check : bool
         Re-simulate each candidate's leading members at half the step.
     progress : bool

@@ -622,7 +622,7 @@ def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
     cache_dir : path-like, optional
         Directory of the content-addressed row cache (None: no persistent cache).
     jobs : int, optional
-        Worker processes for the simulations (default: all usable cores).
+        Worker processes for the certificates and simulations (default: all usable cores).
     candidates : sequence of str or Candidate, optional
         Default: every registered candidate. The order does not matter.
     tau_grid_s : sequence of float
@@ -631,7 +631,8 @@ def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
     sim_options : dict, optional
         Keyword arguments of ``SimulationOptions`` (default: the study defaults, 2 s).
     lmi : bool
-        Run the LMI certificate (False: nobody qualifies; for quick looks only).
+        Run the rate-bounded Lyapunov route of ``certify_loop`` (False: nobody qualifies;
+        for quick looks only).
     convergence_check : bool
         Re-simulate each candidate's leading members at half the step.
     progress : bool
