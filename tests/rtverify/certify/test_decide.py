@@ -122,3 +122,23 @@ def test_cli_simulate_and_limit_take_the_same_file(tmp_path):
     assert lim["status"] == "certified" and lim["tau_m_max_s"] == pytest.approx(tm, rel=1e-6)
     r = _run("limit", "--controller-file", f, "--tau-m", "0.002")
     assert r.returncode == 2 and "--tau-m" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("make", [
+    lambda c: c.design_hinf_lag_cover(400.0, m1=2),
+    lambda c: c.design_hinf_nominal_lag(400.0, tau_design_s=1 / 200),
+    lambda c: c.design_h2_lag_cover(400.0, rho=0.3),
+], ids=["hinf_lag_cover", "hinf_nominal_lag", "h2_lag_cover"])
+def test_multi_time_scale_refutation_members_are_certified(make):
+    """The refutation's H-inf/H2 loops (modes from 1e-6 to 1e5 rad/s), which the vertex LMI
+    could not certify, are certified by the multiprecision-preconditioned Lyapunov route with
+    the exact re-check, and their frozen margin exceeds the upper end of the interval."""
+    from rtverify.refute import candidates
+
+    c = certify_loop(candidates.as_force_controller(make(candidates), "member"))
+    assert c.status == "certified", c.reason
+    assert c.routes["frozen_edge"]["status"] == "certified"
+    assert c.routes["lmi_rate"]["status"] == "certified"
+    assert "sdpa" in c.routes["lmi_rate"]["route"]
+    assert c.tau_max_s > 1 / 200
