@@ -4,6 +4,9 @@ Public API
 ----------
 RobotParams, DriveParams, EnvironmentParams, TaskParams, StudyParams
     Frozen, validated parameter objects (SI units, paper defaults).
+EvaluationConditions
+    Departures from the paper's ideal evaluation (true stiffness, sampled-data control,
+    force-sensor noise, drive limits), all off by default.
 inertia, coriolis, jacobian, jacobian_dot, forward_kinematics, inverse_kinematics
     Vectorized kinematics and dynamics of equation (2).
 joint_acceleration, kinetic_energy
@@ -18,6 +21,7 @@ import numpy as np
 
 from rtverify.model._params import (DriveParams, EnvironmentParams, RobotParams,
                                     StudyParams, TaskParams)
+from rtverify.model._conditions import EvaluationConditions
 from rtverify.model._dynamics import (coriolis, forward_kinematics, inertia,
                                       inverse_kinematics, jacobian, jacobian_dot,
                                       joint_acceleration, kinetic_energy)
@@ -49,6 +53,7 @@ def drive_force_rate(f, tau, tau_m_s):
 
 __all__ = [
     "RobotParams", "DriveParams", "EnvironmentParams", "TaskParams", "StudyParams",
+    "EvaluationConditions",
     "inertia", "coriolis", "jacobian", "jacobian_dot", "forward_kinematics",
     "inverse_kinematics", "joint_acceleration", "kinetic_energy", "drive_force_rate",
     "contact_force", "penetration", "task_frame", "desired_motion", "DesiredMotion",
