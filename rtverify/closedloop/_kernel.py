@@ -15,22 +15,26 @@ import numpy as np
 
 from rtverify.model import StudyParams
 
-__all__ = ["pack_params", "hybrid_signals", "N_PARAMS", "N_SIGNALS"]
+__all__ = ["pack_params", "hybrid_signals", "measured_signals", "N_PARAMS", "N_SIGNALS"]
 
-N_PARAMS = 13
+N_PARAMS = 14
 N_SIGNALS = 16
 
 
-def pack_params(params: StudyParams) -> np.ndarray:
+def pack_params(params: StudyParams, true_stiffness_N_per_m: float | None = None) -> np.ndarray:
     """Flatten ``StudyParams`` into the float64 vector the kernel reads.
 
-    Order: θ1, θ2, θ3, a, b, r_e, K_e, R_d, ψ̇_d, ψ_d(0), F_n, k_p^x, k_d^x.
+    Order: θ1, θ2, θ3, a, b, r_e, K_e, R_d, ψ̇_d, ψ_d(0), F_n, k_p^x, k_d^x, K_e,true.
+    K_e (index 6) is the nominal stiffness the control law uses; K_e,true (index 13) is the
+    stiffness of the surface (default: the nominal one).
     """
     rob, env, task = params.robot, params.environment, params.task
+    ke_true = (env.stiffness_N_per_m if true_stiffness_N_per_m is None
+               else float(true_stiffness_N_per_m))
     return np.array([rob.theta1_kg, rob.theta2_kg_m, rob.theta3_kg_m2,
                      env.center_m[0], env.center_m[1], env.radius_m, env.stiffness_N_per_m,
                      params.desired_radius_m, task.angular_rate_rad_s, task.phase0_rad,
-                     task.force_N, params.kp_x, params.kd_x], dtype=np.float64)
+                     task.force_N, params.kp_x, params.kd_x, ke_true], dtype=np.float64)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -38,12 +42,16 @@ def hybrid_signals(t, r, phi, rd, phid, P):
     """Hybrid-loop signals for one scenario.
 
     Returns the tuple (e_F, ė_F, e_t, e_x1, e_x2, d, τ0_1, τ0_2, b_1, b_2, F_e1, F_e2,
-    u0_1, u0_2, udir_1, udir_2): force error and its exact rate (N, N/s), tangential and
-    Cartesian position errors (m), penetration (m), commanded torque τ = τ0 + b v, the
-    contact force (N) and the acceleration command u = u0 + udir v (m/s²).
+    u0_1, u0_2, udir_1, udir_2, n_1, n_2, ψ̇): force error and its exact rate (N, N/s),
+    tangential and Cartesian position errors (m), penetration (m), commanded torque
+    τ = τ0 + b v, the contact force (N), the acceleration command u = u0 + udir v (m/s²), the
+    outward contact normal and the rate of the actual angle ψ (rad/s). The contact force
+    and the force error use the true stiffness P[13]; the law's −K_e⁻¹ scaling uses the
+    nominal P[6].
     """
     th1, th2, th3 = P[0], P[1], P[2]
     a, b0, re, Ke = P[3], P[4], P[5], P[6]
+    Ke_true = P[13]
     Rd, w, psi0, Fn, kpx, kdx = P[7], P[8], P[9], P[10], P[11], P[12]
     cphi = math.cos(phi)
     sphi = math.sin(phi)
@@ -59,7 +67,7 @@ def hybrid_signals(t, r, phi, rd, phid, P):
     t1 = -n2
     t2 = n1
     d = re - rho
-    fmag = Ke * d if d > 0.0 else 0.0
+    fmag = Ke_true * d if d > 0.0 else 0.0
     Fe1 = fmag * n1
     Fe2 = fmag * n2
     rho_dot = n1 * v1 + n2 * v2
@@ -78,7 +86,7 @@ def hybrid_signals(t, r, phi, rd, phid, P):
     e_F = Fn * cos_dpsi - fmag
     e_F_dot = -Fn * sin_dpsi * (vt / rho - w)
     if d > 0.0:
-        e_F_dot += Ke * rho_dot
+        e_F_dot += Ke_true * rho_dot
     ex1 = xd1 - x1
     ex2 = xd2 - x2
     w1 = kdx * (vd1 - v1) + kpx * ex1
@@ -103,7 +111,27 @@ def hybrid_signals(t, r, phi, rd, phid, P):
     bb1 = th1 * (cphi * ud1 + sphi * ud2)
     bb2 = h22 * (-sphi * ud1 + cphi * ud2) / r
     return (e_F, e_F_dot, t1 * ex1 + t2 * ex2, ex1, ex2, d,
-            a1 + Cq1 - JtF1, a2 + Cq2 - JtF2, bb1, bb2, Fe1, Fe2, u1, u2, ud1, ud2)
+            a1 + Cq1 - JtF1, a2 + Cq2 - JtF2, bb1, bb2, Fe1, Fe2, u1, u2, ud1, ud2,
+            n1, n2, vt / rho)
+
+
+@numba.njit(cache=True, fastmath=False)
+def measured_signals(s, r, phi, w1, w2):
+    """The law's signals when the force sensor reads F_e + w (w = (w1, w2) in N, Cartesian).
+
+    ``s`` is the tuple of ``hybrid_signals`` at (r, φ). With w constant, the measured normal
+    force error is e_F − n·w, its rate ė_F − ψ̇ t·w (ṅ = ψ̇ t), and the compensation
+    −Jᵀ(F_e + w) changes τ0 by −Jᵀ w. Returns (e_F,meas, ė_F,meas, Δτ0_1, Δτ0_2).
+    """
+    n1 = s[16]
+    n2 = s[17]
+    cphi = math.cos(phi)
+    sphi = math.sin(phi)
+    em = s[0] - (n1 * w1 + n2 * w2)
+    dem = s[1] - s[18] * (n1 * w2 - n2 * w1)
+    dtau1 = -(cphi * w1 + sphi * w2)
+    dtau2 = -(r * cphi * w2 - r * sphi * w1)
+    return em, dem, dtau1, dtau2
 
 
 @numba.njit(cache=True)

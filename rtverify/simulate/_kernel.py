@@ -8,6 +8,23 @@ state z under a cubic-Hermite input (see ``_integrator``).
 The kernel also measures the deviation from the 1-periodic steady state,
 D(t) = |e_F(t) − e_F(t − P)| (P the task period, e_F(t − P) interpolated linearly between
 steps), as its maximum over each whole period (jP, (j+1)P] (see ``SimulationResult.classify``).
+
+Evaluation conditions (``rtverify.model.EvaluationConditions``), per scenario:
+
+* mode 0: continuous controller (Hermite stepping); mode 1: the force controller is a
+  discrete system updated every ``m_s`` steps (sample instants t_j = j m_s h), its output
+  held, applied ``delay`` samples later; mode 2: the whole commanded τ is computed at the
+  sample instants and held (same delay);
+* sensor noise: the sensor reads F_e + w, w = noise[i, k // m_n] held over m_n steps (the
+  steps are aligned to the noise instants, so w is constant over every step); for a
+  rate-input realisation the state jumps by A⁻¹B Δe at a noise jump (w = z + A⁻¹B e with z
+  continuous);
+* drive limits: the commanded τ is clipped to [−L, L] per drive (``limited``);
+* the true contact stiffness is in the per-scenario parameter row P[i, 13].
+
+A noisy scenario is integrated twice in its thread: first without noise (its *twin*, which
+supplies the growth test and the noise-free drive command τ_ref on the step grid), then with
+noise, accumulating Σ w (τ − τ_ref)² for the noise-induced RMS drive command.
 """
 
 from __future__ import annotations
@@ -17,22 +34,28 @@ import math
 import numba
 import numpy as np
 
-from rtverify.closedloop._kernel import hybrid_signals
+from rtverify.closedloop._kernel import hybrid_signals, measured_signals
 
 __all__ = ["run_batch"]
 
 
 @numba.njit(cache=True)
-def _derivative(s, v, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
+def _clip(x, L):
+    if x > L:
+        return L
+    if x < -L:
+        return -L
+    return x
+
+
+@numba.njit(cache=True)
+def _derivative(tau1, tau2, Fe1, Fe2, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
     th1, th2, th3 = P[0], P[1], P[2]
-    tau1 = s[6] + s[8] * v
-    tau2 = s[7] + s[9] * v
     f1 = y4 if lag else tau1
     f2 = y5 if lag else tau2
     r = y0
     c = math.cos(y1)
     sn = math.sin(y1)
-    Fe1, Fe2 = s[10], s[11]
     hc = th1 * r - th2
     h22 = th1 * r * r - 2.0 * th2 * r + th3
     rdd = (f1 + c * Fe1 + sn * Fe2 + hc * y3 * y3) / th1
@@ -61,78 +84,340 @@ def _hermite(Phi, G, z, e0, de0, e1, de1, T, out, rate):
 
 
 @numba.njit(cache=True)
-def _output(Cc, D, Dd, z, s):
-    v = D * s[0] + Dd * s[1]
+def _output(Cc, D, Dd, z, e, de):
+    v = D * e + Dd * de
     for j in range(z.shape[0]):
         v += Cc[j] * z[j]
     return v
 
 
 @numba.njit(cache=True)
-def _stage(ts, Y, c, Phi, G, z, e1, de1, Cc, D, Dd, P, lag, itau, zs, kout, rate):
-    """Derivative at the stage point (ts, Y); the controller state is stepped exactly over c
-    with Hermite data (e1, de1) → (e, ė) at the stage point."""
+def _law(ts, Y, P, cond):
+    """Signals at a stage point and the measured quantities under the noise in ``cond``.
+
+    cond = (noisy, w1, w2). Returns (s, e, ė, τ0_1, τ0_2) with the measured e, ė and τ0.
+    """
     s = hybrid_signals(ts, Y[0], Y[1], Y[2], Y[3], P)
-    _hermite(Phi, G, z, e1, de1, s[0], s[1], c, zs, rate)
-    d = _derivative(s, _output(Cc, D, Dd, zs, s), Y[0], Y[1], Y[2], Y[3], Y[4], Y[5], P, lag,
-                    itau)
+    if cond[0] != 0.0:
+        em, dem, dt1, dt2 = measured_signals(s, Y[0], Y[1], cond[1], cond[2])
+        return s, em, dem, s[6] + dt1, s[7] + dt2
+    return s, s[0], s[1], s[6], s[7]
+
+
+@numba.njit(cache=True)
+def _command(tau0_1, tau0_2, s, v, mode, hold, lim):
+    """Commanded drive values: τ0 + b v (modes 0, 1) or the held τ (mode 2), then the limit.
+
+    lim = (limited, L1, L2)."""
+    if mode == 2:
+        tau1 = hold[1]
+        tau2 = hold[2]
+    else:
+        tau1 = tau0_1 + s[8] * v
+        tau2 = tau0_2 + s[9] * v
+    if lim[0] != 0.0:
+        tau1 = _clip(tau1, lim[1])
+        tau2 = _clip(tau2, lim[2])
+    return tau1, tau2
+
+
+@numba.njit(cache=True)
+def _stage(ts, Y, c, Phi, G, z, e1, de1, Cc, D, Dd, P, lag, itau, zs, kout, rate,
+           mode, hold, cond, lim):
+    """Derivative at the stage point (ts, Y); in mode 0 the controller state is stepped
+    exactly over c with Hermite data (e1, de1) → (e, ė) at the stage point."""
+    s, e, de, t01, t02 = _law(ts, Y, P, cond)
+    if mode == 0:
+        _hermite(Phi, G, z, e1, de1, e, de, c, zs, rate)
+        v = _output(Cc, D, Dd, zs, e, de)
+    else:
+        v = hold[0]
+    tau1, tau2 = _command(t01, t02, s, v, mode, hold, lim)
+    d = _derivative(tau1, tau2, s[10], s[11], Y[0], Y[1], Y[2], Y[3], Y[4], Y[5], P, lag, itau)
     for m in range(6):
         kout[m] = d[m]
 
 
 @numba.njit(cache=True)
-def _step(t, h, y, z, s1, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, P, lag, itau,
-          Y, zs, k1, k2, k3, k4, Yn, zn, rate):
-    """One RK4 step from (t, y, z) with signals s1 at t; writes (Yn, zn) and returns
-    (all finite, signals at t + h)."""
-    e1 = s1[0]
-    de1 = s1[1]
-    d = _derivative(s1, _output(Cc, D, Dd, z, s1), y[0], y[1], y[2], y[3], y[4], y[5], P, lag,
+def _step(t, h, y, z, s1, e1, de1, tau1, tau2, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, P, lag,
+          itau, Y, zs, k1, k2, k3, k4, Yn, zn, rate, mode, hold, cond, lim):
+    """One RK4 step from (t, y, z) with signals s1, measured error (e1, ė1) and command
+    (tau1, tau2) at t; writes (Yn, zn) and returns (all finite, law at t + h)."""
+    d = _derivative(tau1, tau2, s1[10], s1[11], y[0], y[1], y[2], y[3], y[4], y[5], P, lag,
                     itau)
     for m in range(6):
         k1[m] = d[m]
     for m in range(6):
         Y[m] = y[m] + 0.5 * h * k1[m]
     _stage(t + 0.5 * h, Y, 0.5 * h, Phi_h, G_h, z, e1, de1, Cc, D, Dd, P, lag, itau, zs,
-           k2, rate)
+           k2, rate, mode, hold, cond, lim)
     for m in range(6):
         Y[m] = y[m] + 0.5 * h * k2[m]
     _stage(t + 0.5 * h, Y, 0.5 * h, Phi_h, G_h, z, e1, de1, Cc, D, Dd, P, lag, itau, zs,
-           k3, rate)
+           k3, rate, mode, hold, cond, lim)
     for m in range(6):
         Y[m] = y[m] + h * k3[m]
     _stage(t + h, Y, h, Phi_f, G_f, z, e1, de1, Cc, D, Dd, P, lag, itau, zs,
-           k4, rate)
+           k4, rate, mode, hold, cond, lim)
     ok = True
     for m in range(6):
         Yn[m] = y[m] + (h / 6.0) * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
         if not math.isfinite(Yn[m]):
             ok = False
-    s = hybrid_signals(t + h, Yn[0], Yn[1], Yn[2], Yn[3], P)
-    if ok:
-        _hermite(Phi_f, G_f, z, e1, de1, s[0], s[1], h, zn, rate)
+    law = _law(t + h, Yn, P, cond)
+    if ok and mode == 0:
+        _hermite(Phi_f, G_f, z, e1, de1, law[1], law[2], h, zn, rate)
         for m in range(zn.shape[0]):
             if not math.isfinite(zn[m]):
                 ok = False
-    return ok, s
+    elif ok:
+        for m in range(zn.shape[0]):
+            zn[m] = z[m]
+    return ok, law
+
+
+@numba.njit(cache=True)
+def _sample(x, xn, e, e_prev, Ad, Bd, Cd, Ddisc, Dback):
+    """Discrete controller at a sample: output Cd x + Dd e + Dback (e − e_prev), and the next
+    state Ad x + Bd e into ``xn``."""
+    n = x.shape[0]
+    v = Ddisc * e + Dback * (e - e_prev)
+    for j in range(n):
+        v += Cd[j] * x[j]
+    for a in range(n):
+        acc = Bd[a] * e
+        for j in range(n):
+            acc += Ad[a, j] * x[j]
+        xn[a] = acc
+    for a in range(n):
+        x[a] = xn[a]
+    return v
+
+
+@numba.njit(cache=True)
+def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
+             Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, lag, inv_tau, rate, z_init, y_init,
+             max_pos, max_force, settle_N, rec_stride, rec_et, rec_eF, rec_x, rec_tau,
+             metrics, deviation, late_dev, final, do_record,
+             mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, lim, sat_count,
+             tau_ref, ref_mode, noise_acc):
+    """Integrate scenario i once; returns (divergence time or NaN, contact lost,
+    diverged in the extension). ref_mode 1 writes τ on the step grid into tau_ref, ref_mode
+    2 accumulates Σ w (τ − τ_ref)² over the metric window into noise_acc."""
+    n = Cc.shape[0]
+    y = y_init.copy()
+    Y = np.empty(6)
+    Yn = np.empty(6)
+    z = np.zeros(n)
+    zs = np.empty(n)
+    zn = np.empty(n)
+    ring = np.zeros(ring_n)
+    k1 = np.empty(6); k2 = np.empty(6); k3 = np.empty(6); k4 = np.empty(6)
+    nd = delay + 1
+    vring = np.zeros(nd)
+    t1ring = np.zeros(nd)
+    t2ring = np.zeros(nd)
+    hold = np.zeros(3)
+    cond = np.zeros(3)
+    e_prev = 0.0
+    noisy = m_n > 0
+    if noisy:
+        cond[0] = 1.0
+        cond[1] = noise[0, 0]
+        cond[2] = noise[0, 1]
+    law = _law(0.0, y, P, cond)
+    s1 = law[0]
+    em = law[1]
+    dem = law[2]
+    if mode == 0:
+        for m in range(n):   # a rate-input realisation starts at its quasi-static state
+            z[m] = z_init[m] * em
+        v0 = _output(Cc, D, Dd, z, em, dem)
+    else:
+        # the loop has been running at the initial state: e_{-1} = e_0 − T_s ė_0
+        v0 = _sample(z, zn, em, em - m_s * h * dem, Ad, Bd, Cd, Ddisc, Dback)
+        e_prev = em
+        for m in range(nd):
+            vring[m] = v0
+            t1ring[m] = law[3] + s1[8] * v0
+            t2ring[m] = law[4] + s1[9] * v0
+        hold[0] = v0
+        hold[1] = t1ring[0]
+        hold[2] = t2ring[0]
+    tau1, tau2 = _command(law[3], law[4], s1, v0, mode, hold, lim)
+    if lag:  # drives at their commanded (steady) value
+        y[4] = tau1
+        y[5] = tau2
+    lost = s1[5] <= 0.0
+    acc0 = 0.0; acc1 = 0.0; acc2 = 0.0; mx0 = 0.0; mx1 = 0.0; acc3 = 0.0; acc4 = 0.0
+    div_t = np.nan
+    ext_div = False
+    k_end = n_steps
+    k = 0
+    j_s = 0
+    while True:
+        # sample at t_k = k h
+        t = k * h
+        if k > 0:
+            if noisy and k % m_n == 0 and k // m_n < noise.shape[0]:
+                wn1 = noise[k // m_n, 0]
+                wn2 = noise[k // m_n, 1]
+                if mode == 0 and rate:   # w = z + A⁻¹B e jumps with e, z continuous
+                    em_new, dem_new, _, _ = measured_signals(s1, y[0], y[1], wn1, wn2)
+                    for m in range(n):
+                        z[m] += z_init[m] * (em_new - em)
+                cond[1] = wn1
+                cond[2] = wn2
+                em, dem, dt1, dt2 = measured_signals(s1, y[0], y[1], wn1, wn2)
+                law = (s1, em, dem, s1[6] + dt1, s1[7] + dt2)
+            if mode > 0 and k % m_s == 0:
+                j_s += 1
+                v = _sample(z, zn, em, e_prev, Ad, Bd, Cd, Ddisc, Dback)
+                e_prev = em
+                slot = j_s % nd
+                vring[slot] = v
+                t1ring[slot] = law[3] + s1[8] * v
+                t2ring[slot] = law[4] + s1[9] * v
+                old = (j_s - delay) % nd
+                hold[0] = vring[old]
+                hold[1] = t1ring[old]
+                hold[2] = t2ring[old]
+            if mode == 0:
+                v0 = _output(Cc, D, Dd, z, em, dem)
+            else:
+                v0 = hold[0]
+            tau1, tau2 = _command(law[3], law[4], s1, v0, mode, hold, lim)
+        ek = s1[0]
+        ring[k % ring_n] = ek
+        kb = k - q                                  # t_k − P in steps
+        if kb >= 0.0:
+            j0 = k - qi                             # floor(kb) when frac_q == 0
+            if frac_q > 0.0:
+                j0 = k - qi - 1
+                fr = 1.0 - frac_q
+                eb = (1.0 - fr) * ring[j0 % ring_n] + fr * ring[(j0 + 1) % ring_n]
+            else:
+                eb = ring[j0 % ring_n]
+            dv = abs(ek - eb)
+            jp = int(math.ceil(k / q - 1e-9)) - 1   # period (jP, (j+1)P] of t_k
+            if 1 <= jp < deviation.shape[0]:
+                if math.isnan(deviation[jp]) or dv > deviation[jp]:
+                    deviation[jp] = dv
+            if n_steps - 0.5 * q < k <= n_steps:      # last half period of the horizon
+                if math.isnan(late_dev[0]) or dv > late_dev[0]:
+                    late_dev[0] = dv
+        if k <= n_steps:
+            if lim[0] != 0.0:
+                # the unclipped command, counted where it exceeds the limit
+                if mode == 2:
+                    u1 = hold[1]
+                    u2 = hold[2]
+                else:
+                    u1 = law[3] + s1[8] * v0
+                    u2 = law[4] + s1[9] * v0
+                if abs(u1) > lim[1]:
+                    sat_count[0] += 1
+                if abs(u2) > lim[2]:
+                    sat_count[1] += 1
+            if ref_mode == 1:
+                tau_ref[k, 0] = tau1
+                tau_ref[k, 1] = tau2
+            if do_record and rec_stride > 0 and k % rec_stride == 0:
+                j = k // rec_stride
+                rec_et[j] = s1[2]
+                rec_eF[j] = s1[0]
+                rec_x[j, 0] = y[0] * math.cos(y[1])
+                rec_x[j, 1] = y[0] * math.sin(y[1])
+                rec_tau[j, 0] = tau1
+                rec_tau[j, 1] = tau2
+            if k >= n_metric0:
+                w = 0.5 if (k == n_metric0 or k == n_steps) else 1.0
+                acc0 += w * s1[2] * s1[2]
+                acc1 += w * s1[0] * s1[0]
+                acc2 += w * (s1[3] * s1[3] + s1[4] * s1[4])
+                mx0 = max(mx0, abs(s1[2]))
+                mx1 = max(mx1, abs(s1[0]))
+                acc3 += w * tau1 * tau1
+                acc4 += w * tau2 * tau2
+                if ref_mode == 2:
+                    r1 = tau1 - tau_ref[k, 0]
+                    r2 = tau2 - tau_ref[k, 1]
+                    noise_acc[0] += w * r1 * r1
+                    noise_acc[1] += w * r2 * r2
+        if k == n_steps:
+            if do_record:
+                for m in range(6):
+                    final[m] = y[m]
+                for m in range(n):
+                    final[6 + m] = z[m]
+            # one more period only if bounded, in contact and not settled
+            if n_ext > 0 and not lost and not late_dev[0] <= settle_N:
+                k_end = n_steps + n_ext
+        if k == k_end:
+            break
+        ok, law = _step(t, h, y, z, s1, em, dem, tau1, tau2, Phi_f, G_f, Phi_h, G_h, Cc, D,
+                        Dd, P, lag, inv_tau, Y, zs, k1, k2, k3, k4, Yn, zn, rate, mode, hold,
+                        cond, lim)
+        s = law[0]
+        if ok and not (math.isfinite(s[0]) and math.isfinite(s[1])
+                       and math.isfinite(s[2]) and abs(s[2]) <= max_pos
+                       and abs(s[0]) <= max_force):
+            ok = False
+        if not ok:
+            if k < n_steps:
+                div_t = t + h
+            else:
+                ext_div = True
+            break
+        for m in range(6):
+            y[m] = Yn[m]
+        for m in range(n):
+            z[m] = zn[m]
+        s1 = s
+        em = law[1]
+        dem = law[2]
+        if k + 1 <= n_steps and s1[5] <= 0.0:
+            lost = True
+        k += 1
+    if do_record:
+        metrics[0] = acc0; metrics[1] = acc1; metrics[2] = acc2
+        metrics[3] = mx0; metrics[4] = mx1; metrics[5] = acc3; metrics[6] = acc4
+        if not math.isnan(div_t):
+            for m in range(6):
+                final[m] = y[m]
+            for m in range(n):
+                final[6 + m] = z[m]
+    return div_t, lost, ext_div
 
 
 @numba.njit(cache=True, parallel=True)
 def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd,
               has_lag, inv_tau, rate_in, z_init, y_init, max_pos, max_force, settle_N, rec_stride,
-              rec_et, rec_eF,
-              rec_x, metrics, diverged_at, contact_lost, final, deviation, late_dev, ext_diverged):
+              rec_et, rec_eF, rec_x, rec_tau, metrics, diverged_at, contact_lost, final,
+              deviation, late_dev, ext_diverged,
+              mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, limits, sat_count,
+              noise_rms, twin_diverged_at):
     """Integrate every scenario of the batch; results are written into the output arrays.
 
-    metrics[:, :] = (Σw e_t², Σw e_F², Σw |e_x|², max|e_t|, max|e_F|) over the metric window.
-    deviation[i, j] = max D over the period (jP, (j+1)P] (NaN where not reached / defined).
-    late_dev[i] = max D over the last half period of the horizon. After n_steps, a scenario
-    that is bounded, in contact and whose late_dev exceeds settle_N runs ``n_ext`` more steps (to measure one more period); ext_diverged[i] marks a
-    divergence there. final, metrics and contact_lost refer to [0, n_steps·h].
+    P[i] is scenario i's parameter row (``pack_params``). metrics[:, :] = (Σw e_t², Σw e_F²,
+    Σw |e_x|², max|e_t|, max|e_F|, Σw τ_1², Σw τ_2²) over the metric window (τ the
+    commanded drive values after the limit). deviation[i, j] = max D over the period
+    (jP, (j+1)P] (NaN where not reached / defined). late_dev[i] = max D over the last half
+    period of the horizon. After n_steps, a scenario that is bounded, in contact and whose
+    late_dev exceeds settle_N runs ``n_ext`` more steps (to measure one more period);
+    ext_diverged[i] marks a divergence there. final, metrics and contact_lost refer to
+    [0, n_steps·h].
+
+    Conditions: mode, m_s, delay, (Ad, Bd, Cd, Ddisc, Dback) the discrete controller;
+    noise[i] (n_noise, 2) held over m_n[i] steps (m_n = 0: no noise); limits[i] =
+    (limited, L1, L2); sat_count[i] the number of steps in [0, t_end] whose unclipped
+    command exceeded the limit, per drive. For a noisy scenario the growth-test outputs
+    (deviation, late_dev, ext_diverged) and twin_diverged_at come from the noise-free twin,
+    noise_rms[i] = Σw (τ − τ_twin)² over the metric window, and the other outputs from the
+    noisy run.
     """
     N = y_init.shape[0]
     n = Cc.shape[1]
-    n_per = deviation.shape[1]
     q = period_steps
     qi = int(math.floor(q + 1e-9))
     frac_q = q - qi
@@ -140,100 +425,52 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
         frac_q = 0.0
     ring_n = qi + 3
     for i in numba.prange(N):
-        lag = has_lag[i]
-        y = y_init[i].copy()
-        Y = np.empty(6)
-        Yn = np.empty(6)
-        z = np.zeros(n)
-        zs = np.empty(n)
-        zn = np.empty(n)
-        ring = np.zeros(ring_n)
-        k1 = np.empty(6); k2 = np.empty(6); k3 = np.empty(6); k4 = np.empty(6)
-        s1 = hybrid_signals(0.0, y[0], y[1], y[2], y[3], P)
-        for m in range(n):   # a rate-input realisation starts at its quasi-static state
-            z[m] = z_init[i, m] * s1[0]
-        if lag:  # drives at their commanded (steady) value
-            v0 = _output(Cc[i], D[i], Dd[i], z, s1)
-            y[4] = s1[6] + s1[8] * v0
-            y[5] = s1[7] + s1[9] * v0
-        lost = s1[5] <= 0.0
-        acc0 = 0.0; acc1 = 0.0; acc2 = 0.0; mx0 = 0.0; mx1 = 0.0
-        div_t = np.nan
-        k_end = n_steps
-        k = 0
-        while True:
-            # sample at t_k = k h
-            t = k * h
-            ek = s1[0]
-            ring[k % ring_n] = ek
-            kb = k - q                                  # t_k − P in steps
-            if kb >= 0.0:
-                j0 = k - qi                             # floor(kb) when frac_q == 0
-                if frac_q > 0.0:
-                    j0 = k - qi - 1
-                    fr = 1.0 - frac_q
-                    eb = (1.0 - fr) * ring[j0 % ring_n] + fr * ring[(j0 + 1) % ring_n]
-                else:
-                    eb = ring[j0 % ring_n]
-                dv = abs(ek - eb)
-                jp = int(math.ceil(k / q - 1e-9)) - 1   # period (jP, (j+1)P] of t_k
-                if 1 <= jp < n_per:
-                    if math.isnan(deviation[i, jp]) or dv > deviation[i, jp]:
-                        deviation[i, jp] = dv
-                if n_steps - 0.5 * q < k <= n_steps:      # last half period of the horizon
-                    if math.isnan(late_dev[i]) or dv > late_dev[i]:
-                        late_dev[i] = dv
-            if k <= n_steps:
-                if rec_stride > 0 and k % rec_stride == 0:
-                    j = k // rec_stride
-                    rec_et[j, i] = s1[2]
-                    rec_eF[j, i] = s1[0]
-                    rec_x[j, i, 0] = y[0] * math.cos(y[1])
-                    rec_x[j, i, 1] = y[0] * math.sin(y[1])
-                if k >= n_metric0:
-                    w = 0.5 if (k == n_metric0 or k == n_steps) else 1.0
-                    acc0 += w * s1[2] * s1[2]
-                    acc1 += w * s1[0] * s1[0]
-                    acc2 += w * (s1[3] * s1[3] + s1[4] * s1[4])
-                    mx0 = max(mx0, abs(s1[2]))
-                    mx1 = max(mx1, abs(s1[0]))
-            if k == n_steps:
-                for m in range(6):
-                    final[i, m] = y[m]
-                for m in range(n):
-                    final[i, 6 + m] = z[m]
-                # one more period only if bounded, in contact and not settled
-                if n_ext > 0 and not lost and not late_dev[i] <= settle_N:
-                    k_end = n_steps + n_ext
-            if k == k_end:
-                break
-            ok, s = _step(t, h, y, z, s1, Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i],
-                          Dd[i], P, lag, inv_tau[i], Y, zs, k1, k2, k3, k4, Yn, zn,
-                          rate_in[i])
-            if ok and not (math.isfinite(s[0]) and math.isfinite(s[1])
-                           and math.isfinite(s[2]) and abs(s[2]) <= max_pos
-                           and abs(s[0]) <= max_force):
-                ok = False
-            if not ok:
-                if k < n_steps:
-                    div_t = t + h
-                else:
-                    ext_diverged[i] = True
-                break
-            for m in range(6):
-                y[m] = Yn[m]
-            for m in range(n):
-                z[m] = zn[m]
-            s1 = s
-            if k + 1 <= n_steps and s1[5] <= 0.0:
-                lost = True
-            k += 1
-        metrics[i, 0] = acc0; metrics[i, 1] = acc1; metrics[i, 2] = acc2
-        metrics[i, 3] = mx0; metrics[i, 4] = mx1
+        noisy = m_n[i] > 0
+        n_tr = n_steps + 1 if noisy else 1
+        tau_ref = np.zeros((n_tr, 2))
+        dummy_dev = np.full(deviation.shape[1], np.nan)
+        dummy_late = np.full(1, np.nan)
+        late = np.full(1, np.nan)
+        acc = np.zeros(2)
+        cnt = np.zeros(2, dtype=np.int64)
+        if noisy:   # the noise-free twin: growth test and the reference command
+            tdiv, _, text = _run_one(
+                i, P[i], n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
+                Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
+                inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                metrics[i], deviation[i], late, final[i], False,
+                mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
+                0, limits[i], cnt, tau_ref, 1, acc)
+            twin_diverged_at[i] = tdiv
+            ext_diverged[i] = text
+            late_dev[i] = late[0]
+            cnt[0] = 0
+            cnt[1] = 0
+            ref2 = 2 if math.isnan(tdiv) else 0
+            div_t, lost, _ = _run_one(
+                i, P[i], n_steps, 0, h, n_metric0, q, qi, frac_q, ring_n,
+                Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
+                inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                metrics[i], dummy_dev, dummy_late, final[i], True,
+                mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
+                m_n[i], limits[i], cnt, tau_ref, ref2, acc)
+        else:
+            div_t, lost, text = _run_one(
+                i, P[i], n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
+                Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
+                inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                metrics[i], deviation[i], late, final[i], True,
+                mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
+                0, limits[i], cnt, tau_ref, 0, acc)
+            late_dev[i] = late[0]
+            ext_diverged[i] = text
+            twin_diverged_at[i] = np.nan
         diverged_at[i] = div_t
         contact_lost[i] = lost
-        if not math.isnan(div_t):
-            for m in range(6):
-                final[i, m] = y[m]
-            for m in range(n):
-                final[i, 6 + m] = z[m]
+        sat_count[i, 0] = cnt[0]
+        sat_count[i, 1] = cnt[1]
+        noise_rms[i, 0] = acc[0]
+        noise_rms[i, 1] = acc[1]

@@ -12,7 +12,8 @@ import numpy as np
 from rtverify._validate import check_positive
 from rtverify.controller import ForceController, as_force_controller
 from rtverify.closedloop._kernel import pack_params
-from rtverify.model import StudyParams, inverse_kinematics
+from rtverify.model import EvaluationConditions, StudyParams, inverse_kinematics
+from rtverify.simulate._discrete import discretise
 from rtverify.simulate._integrator import HermiteStepper
 from rtverify.simulate._kernel import run_batch
 from rtverify.status import BOUNDED_STATUSES, Status
@@ -33,16 +34,23 @@ class Scenario:
         model (no drive lag, f = τ).
     label : str
         Free text carried into the result.
+    conditions : EvaluationConditions
+        True stiffness, sampled-data control, sensor noise and drive limits of this run
+        (default: none, the paper's evaluation model).
     """
 
     controller: ForceController
     tau_m_s: float | None = 1.0 / 400.0
     label: str = ""
+    conditions: EvaluationConditions = field(default_factory=EvaluationConditions)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "controller", as_force_controller(self.controller))
         if self.tau_m_s is not None:
             check_positive("tau_m_s", self.tau_m_s)
+        if not isinstance(self.conditions, EvaluationConditions):
+            raise TypeError(f"`conditions` must be an EvaluationConditions, got "
+                            f"{type(self.conditions).__name__}")
 
 
 @dataclass(frozen=True)
@@ -144,7 +152,26 @@ class SimulationResult:
         The scenario diverged at its step and its reported result is the re-run at a
         quarter of that step (``dt_used_s``).
     dt_used_s : ndarray
-        Step actually used per scenario (s): ``dt_s`` or ``dt_s``/m for a fast drive lag.
+        Step actually used per scenario (s): ``dt_s`` or ``dt_s``/m for a fast drive lag
+        (for sampled or noisy scenarios: the step aligned to their sampling instants).
+    rms_drive_command : ndarray, shape (N, 2)
+        RMS over the metric window of the commanded drive values (F in N, M in N·m), after
+        the drive limit; NaN for diverged runs.
+    rms_noise_drive_command : ndarray, shape (N, 2)
+        For a noisy scenario, RMS over the metric window of τ − τ_twin, the difference from
+        the same run without noise (same conditions otherwise): the drive command the noise
+        causes (N, N·m). NaN without noise or when either run diverged.
+    saturated_samples : ndarray of int, shape (N, 2)
+        Per drive, the number of grid points t_k = k·``dt_used_s`` in [0, horizon] at which
+        the commanded value exceeded the drive limit (0 without a limit).
+    twin_diverged_at_s : ndarray
+        Divergence time of the noise-free twin of a noisy scenario (s), NaN otherwise. A
+        noisy scenario's growth test (``deviation_N``, ``late_deviation_N``,
+        ``extension_diverged``) is that of its twin: the noise is an exogenous input and
+        would mask the period-to-period comparison.
+    t_horizon_s : ndarray
+        Simulated horizon per scenario (s): ``t_end_s``, or up to one step more when the
+        step is aligned to sampling instants.
     """
 
     scenarios: tuple
@@ -168,6 +195,11 @@ class SimulationResult:
     t_end_s: float = 2.0
     refined: np.ndarray = field(default=None, repr=False)
     dt_used_s: np.ndarray = field(default=None, repr=False)
+    rms_drive_command: np.ndarray = field(default=None, repr=False)
+    rms_noise_drive_command: np.ndarray = field(default=None, repr=False)
+    saturated_samples: np.ndarray = field(default=None, repr=False)
+    twin_diverged_at_s: np.ndarray = field(default=None, repr=False)
+    t_horizon_s: np.ndarray = field(default=None, repr=False)
 
     @property
     def stable(self) -> np.ndarray:
@@ -232,6 +264,8 @@ class SimulationResult:
                 with np.errstate(invalid="ignore"):
                     grow = (d1 > growth * d0) & (d1 > self.settle_N)
                 grow |= self.extension_diverged
+        if self.twin_diverged_at_s is not None:   # the noise-free twin of a noisy run diverged
+            grow |= ~np.isnan(self.twin_diverged_at_s)
         out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
         out[alive & grow] = Status.GROWING.value
         out[alive & self.contact_lost] = Status.CONTACT_LOST.value
@@ -242,7 +276,7 @@ class SimulationResult:
         def f(x):
             x = float(x)
             return None if math.isnan(x) else x
-        return {
+        out = {
             "label": self.scenarios[i].label,
             "stable": bool(self.stable[i]),
             "status": str(self.status[i]),
@@ -254,23 +288,49 @@ class SimulationResult:
             "max_position_m": f(self.max_position_m[i]),
             "max_force_N": f(self.max_force_N[i]),
         }
+        cond = self.scenarios[i].conditions
+        if not cond.is_default:   # the paper's rows keep their keys
+            out["conditions"] = cond.as_dict()
+            out.update(self.condition_row(i))
+        return out
+
+    def condition_row(self, i: int) -> dict:
+        """Drive-command and saturation results of scenario ``i`` (JSON-ready)."""
+        def f(x):
+            x = float(x)
+            return None if math.isnan(x) else x
+        return {
+            "rms_drive_command": [f(x) for x in self.rms_drive_command[i]],
+            "rms_noise_drive_command": [f(x) for x in self.rms_noise_drive_command[i]],
+            "saturated_samples": [int(x) for x in self.saturated_samples[i]],
+            "dt_used_s": float(self.dt_used_s[i]),
+        }
 
 
-def initial_state(params: StudyParams) -> tuple[np.ndarray, np.ndarray]:
+def initial_state(params: StudyParams, stiffness_N_per_m: float | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Initial joint state on the desired trajectory (paper Sec. 5).
 
     The end effector starts at ψ_d(0) with the penetration that gives the desired force
     (radius R_d − F_n/K_e) and the desired velocity ẋ_d(0).
+
+    Parameters
+    ----------
+    params : StudyParams
+    stiffness_N_per_m : float, optional
+        True stiffness K_e of the surface (N/m); default the nominal
+        ``params.environment.stiffness_N_per_m``.
 
     Returns
     -------
     q0, qd0 : ndarray, shape (2,)
     """
     env, task = params.environment, params.task
+    ke = env.stiffness_N_per_m if stiffness_N_per_m is None else stiffness_N_per_m
     psi0 = task.phase0_rad
     Rd = params.desired_radius_m
     nrm = np.array([math.cos(psi0), math.sin(psi0)])
-    x0 = np.asarray(env.center_m) + (Rd - task.force_N / env.stiffness_N_per_m) * nrm
+    x0 = np.asarray(env.center_m) + (Rd - task.force_N / ke) * nrm
     xd0 = Rd * task.angular_rate_rad_s * np.array([-nrm[1], nrm[0]])
     q0 = inverse_kinematics(x0)
     r, phi = q0
@@ -357,6 +417,68 @@ def _controller_arrays(ctrls: Sequence[ForceController], h: float):
     return Phi_f, G_f, Phi_h, G_h, C, D, Dd, rate, Z0
 
 
+def _noise_sequence(cond: EvaluationConditions, n_samples: int) -> np.ndarray:
+    """The first ``n_samples`` held noise samples (n_samples, 2) of ``cond`` (N).
+
+    Drawn from numpy's PCG64 generator seeded with ``cond.seed`` only, row by row, so a
+    longer sequence starts with the shorter one and the noise of a scenario does not depend
+    on its batch."""
+    rng = np.random.Generator(np.random.PCG64(cond.seed))
+    return cond.noise_std_N * rng.standard_normal((n_samples, 2))
+
+
+def _ratio(T: float, h: float) -> int:
+    """T / h as an int (T is a multiple of h by construction)."""
+    return max(1, int(round(T / h)))
+
+
+def _condition_arrays(scenarios, params, h, n_steps, n_ext, n_ctrl):
+    """Per-scenario parameter rows, initial states and the arrays of the conditions."""
+    N = len(scenarios)
+    P = np.empty((N, 14))
+    y_init = np.zeros((N, 6))
+    mode = np.zeros(N, dtype=np.int64)
+    m_s = np.ones(N, dtype=np.int64)
+    delay = np.zeros(N, dtype=np.int64)
+    Ad = np.zeros((N, n_ctrl, n_ctrl)); Bd = np.zeros((N, n_ctrl)); Cd = np.zeros((N, n_ctrl))
+    Ddisc = np.zeros(N); Dback = np.zeros(N)
+    m_n = np.zeros(N, dtype=np.int64)
+    limits = np.zeros((N, 3))
+    noises = {}
+    states: dict = {}
+    cache: dict = {}
+    for i, sc in enumerate(scenarios):
+        c = sc.conditions
+        ke = c.true_stiffness(params.environment.stiffness_N_per_m)
+        P[i] = pack_params(params, ke)
+        if ke not in states:
+            states[ke] = initial_state(params, ke)
+        y_init[i, 0:2], y_init[i, 2:4] = states[ke]
+        if c.sampled:
+            mode[i] = 2 if c.sample_whole_law else 1
+            m_s[i] = _ratio(c.sample_period_s, h)
+            delay[i] = c.delay_samples
+            key = (id(sc.controller), c.sample_period_s, c.discretisation, c.prewarp_rad_s)
+            if key not in cache:
+                cache[key] = discretise(sc.controller, c.sample_period_s, c.discretisation,
+                                        c.prewarp_rad_s)
+            dc = cache[key]
+            k = sc.controller.order
+            Ad[i, :k, :k] = dc.Ad; Bd[i, :k] = dc.Bd; Cd[i, :k] = dc.Cd
+            Ddisc[i] = dc.Dd; Dback[i] = dc.D_back
+        if c.noisy:
+            m_n[i] = _ratio(c.noise_period_s, h)
+            n_noise = (n_steps + n_ext) // m_n[i] + 2
+            noises[i] = _noise_sequence(c, n_noise)
+        if c.torque_limit is not None:
+            limits[i] = (1.0, *c.torque_limit)
+    n_noise = max([len(w) for w in noises.values()], default=1)
+    noise = np.zeros((N, n_noise, 2))
+    for i, w in noises.items():
+        noise[i, :len(w)] = w
+    return P, y_init, mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, limits
+
+
 def _run(scenarios, params, opt, h, n_steps, stride):
     """One kernel call for the batch at step h (s); returns the raw output arrays."""
     N = len(scenarios)
@@ -371,23 +493,26 @@ def _run(scenarios, params, opt, h, n_steps, stride):
         [s.controller for s in scenarios], h)
     has_lag = np.array([s.tau_m_s is not None for s in scenarios])
     inv_tau = np.array([0.0 if s.tau_m_s is None else 1.0 / s.tau_m_s for s in scenarios])
-    q0, qd0 = initial_state(params)
-    y_init = np.zeros((N, 6))
-    y_init[:, 0:2] = q0
-    y_init[:, 2:4] = qd0
+    (P, y_init, mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n,
+     limits) = _condition_arrays(scenarios, params, h, n_steps, n_ext, C.shape[1])
     n_rec = n_steps // stride + 1 if stride else 1
     out = {
         "rec_et": np.full((n_rec, N), np.nan), "rec_eF": np.full((n_rec, N), np.nan),
-        "rec_x": np.full((n_rec, N, 2), np.nan), "metrics": np.zeros((N, 5)),
+        "rec_x": np.full((n_rec, N, 2), np.nan), "rec_tau": np.full((n_rec, N, 2), np.nan),
+        "metrics": np.zeros((N, 7)),
         "diverged_at": np.full(N, np.nan), "contact_lost": np.zeros(N, dtype=np.bool_),
         "final": np.zeros((N, 6 + C.shape[1])), "deviation": np.full((N, n_per), np.nan),
         "ext_diverged": np.zeros(N, dtype=np.bool_), "late_dev": np.full(N, np.nan),
+        "sat_count": np.zeros((N, 2), dtype=np.int64), "noise_acc": np.zeros((N, 2)),
+        "twin_diverged_at": np.full(N, np.nan),
     }
-    run_batch(pack_params(params), n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h,
-              C, D, Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m, opt.max_force_error_N,
-              opt.settle_N, stride, out["rec_et"], out["rec_eF"], out["rec_x"], out["metrics"],
-              out["diverged_at"], out["contact_lost"], out["final"], out["deviation"],
-              out["late_dev"], out["ext_diverged"])
+    run_batch(P, n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h,
+              C, D, Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m,
+              opt.max_force_error_N, opt.settle_N, stride, out["rec_et"], out["rec_eF"],
+              out["rec_x"], out["rec_tau"], out["metrics"], out["diverged_at"],
+              out["contact_lost"], out["final"], out["deviation"], out["late_dev"],
+              out["ext_diverged"], mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n,
+              limits, out["sat_count"], out["noise_acc"], out["twin_diverged_at"])
     out["period"] = period
     out["n_metric0"] = n_metric0
     return out
@@ -410,11 +535,35 @@ def _step_factor(h: float, tau_m_s: float | None) -> int:
     return max(1, int(math.ceil(h / (LAG_STEP_BOUND * tau_m_s) - 1e-9)))
 
 
+def _base_grid(opt: SimulationOptions, cond: EvaluationConditions) -> tuple[float, int]:
+    """(h, n_steps) of a scenario before the drive-lag factor.
+
+    Without sampling or noise: h = t_end / ceil(t_end / dt). Otherwise the steps are
+    aligned to the sampling (or noise) instants: h = T / ceil(T / dt), T the noise hold
+    period when noisy (it divides T_s), else T_s, and n_steps = ceil(t_end / h), so the
+    horizon n_steps·h ends at most one step after t_end."""
+    if not (cond.sampled or cond.noisy):
+        n = int(math.ceil(opt.t_end_s / opt.dt_s - 1e-9))
+        return opt.t_end_s / n, n
+    T = cond.noise_period_s if cond.noisy else cond.sample_period_s
+    if T > opt.t_end_s:
+        name = "noise_sample_period_s" if cond.noisy else "sample_period_s"
+        raise ValueError(f"`{name}` = {T:g} s must be <= t_end_s = {opt.t_end_s:g} s")
+    h = T / int(math.ceil(T / opt.dt_s - 1e-9))
+    return h, int(math.ceil(opt.t_end_s / h - 1e-9))
+
+
+_REC = ("rec_et", "rec_eF", "rec_x", "rec_tau")
+_PER = ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev", "sat_count",
+        "noise_acc", "twin_diverged_at")
+
+
 def _scatter(out, idx, o):
     """Write the kernel outputs ``o`` of the scenarios ``idx`` into the batch arrays ``out``."""
-    for k in ("rec_et", "rec_eF", "rec_x"):
-        out[k][:, idx] = o[k]
-    for k in ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev"):
+    for k in _REC:
+        out[k][:, idx] = np.nan
+        out[k][:o[k].shape[0], idx] = o[k]
+    for k in _PER:
         out[k][idx] = o[k]
     out["final"][idx] = 0.0
     out["final"][np.ix_(idx, np.arange(o["final"].shape[1]))] = o["final"]
@@ -426,14 +575,16 @@ def _merge(parts, N, n_ctrl):
     """Scatter per-group kernel outputs (index arrays, outputs) into batch arrays."""
     first = parts[0][1]
     n_per = max(o["deviation"].shape[1] for _, o in parts)
+    n_rec = max(o["rec_et"].shape[0] for _, o in parts)
     out = {
-        "rec_et": np.full((first["rec_et"].shape[0], N), np.nan),
-        "rec_eF": np.full((first["rec_eF"].shape[0], N), np.nan),
-        "rec_x": np.full((first["rec_x"].shape[0], N, 2), np.nan),
-        "metrics": np.zeros((N, 5)), "diverged_at": np.full(N, np.nan),
+        "rec_et": np.full((n_rec, N), np.nan), "rec_eF": np.full((n_rec, N), np.nan),
+        "rec_x": np.full((n_rec, N, 2), np.nan), "rec_tau": np.full((n_rec, N, 2), np.nan),
+        "metrics": np.zeros((N, 7)), "diverged_at": np.full(N, np.nan),
         "contact_lost": np.zeros(N, dtype=bool), "final": np.zeros((N, 6 + n_ctrl)),
         "deviation": np.full((N, n_per), np.nan), "ext_diverged": np.zeros(N, dtype=bool),
         "late_dev": np.full(N, np.nan), "period": first["period"],
+        "sat_count": np.zeros((N, 2), dtype=np.int64), "noise_acc": np.zeros((N, 2)),
+        "twin_diverged_at": np.full(N, np.nan),
     }
     for idx, o in parts:
         _scatter(out, idx, o)
@@ -495,57 +646,86 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     wall0 = time.perf_counter()
 
     N = len(scenarios)
-    n_steps = int(math.ceil(opt.t_end_s / opt.dt_s - 1e-9))
-    h = opt.t_end_s / n_steps
+    for i, sc in enumerate(scenarios):
+        c = sc.conditions
+        if c.noisy and not c.sampled and sc.controller.D_dot != 0:
+            raise ValueError(f"`scenarios[{i}]`: sensor noise with the ideal PD (D_dot != 0, "
+                             "delta = inf) in continuous time has an unbounded command (the "
+                             "derivative of the held noise); use a finite delta_rad_s or a "
+                             "sampled controller (sample_period_s)")
+    grids = [_base_grid(opt, s.conditions) for s in scenarios]
+    hb = np.array([g[0] for g in grids])
+    nb = np.array([g[1] for g in grids], dtype=np.int64)
     stride = opt.record_stride or 0
-    factors = np.array([_step_factor(h, s.tau_m_s) for s in scenarios])
-    worst = int(np.argmax(factors))
-    steps_needed = n_steps * int(factors[worst]) * REFINE_FACTOR
-    if n_steps * REFINE_FACTOR > MAX_STEPS:
+    factors = np.array([_step_factor(hb[i], s.tau_m_s) for i, s in enumerate(scenarios)])
+    i = int(np.argmax(nb))
+    if nb[i] * REFINE_FACTOR > MAX_STEPS:
         raise ValueError(f"`dt_s` = {opt.dt_s:g} s over t_end_s = {opt.t_end_s:g} s needs "
-                         f"{n_steps * REFINE_FACTOR:.3g} steps (with the divergence check); "
+                         f"{nb[i] * REFINE_FACTOR:.3g} steps (with the divergence check); "
                          f"the limit is {MAX_STEPS:.3g}: use dt_s >= "
                          f"{opt.t_end_s * REFINE_FACTOR / MAX_STEPS:.3g} s")
+    i = int(np.argmax(nb * factors))
+    steps_needed = int(nb[i] * factors[i]) * REFINE_FACTOR
     if steps_needed > MAX_STEPS:
-        tau = scenarios[worst].tau_m_s
-        raise ValueError(f"`scenarios[{worst}].tau_m_s` = {tau:g} s needs a step <= "
+        tau = scenarios[i].tau_m_s
+        h = hb[i]
+        raise ValueError(f"`scenarios[{i}].tau_m_s` = {tau:g} s needs a step <= "
                          f"{LAG_STEP_BOUND:g}·tau_m = {LAG_STEP_BOUND * tau:.3g} s, i.e. "
                          f"{steps_needed:.3g} steps with the divergence check (limit "
                          f"{MAX_STEPS:.3g}); use tau_m_s >= "
-                         f"{h * n_steps * REFINE_FACTOR / (LAG_STEP_BOUND * MAX_STEPS):.3g} s "
+                         f"{h * nb[i] * REFINE_FACTOR / (LAG_STEP_BOUND * MAX_STEPS):.3g} s "
                          "or tau_m_s=None (no drive lag)")
     n_ctrl = max(s.controller.order for s in scenarios)
-    parts = []
-    for m in sorted(set(factors.tolist())):
-        idx = np.flatnonzero(factors == m)
-        sub = tuple(scenarios[i] for i in idx)
-        parts.append((idx, _run(sub, params, opt, h / m, n_steps * m, stride * m)))
-    out = _merge(parts, N, n_ctrl)
+
+    def run_groups(sel, mult):
+        """Kernel runs of the scenarios ``sel``, one per (base grid, step factor)."""
+        parts = []
+        keys = sorted({(hb[i], int(nb[i]), int(mult[i])) for i in sel})
+        for h_b, n_b, m in keys:
+            idx = np.array([i for i in sel if hb[i] == h_b and nb[i] == n_b and mult[i] == m],
+                           dtype=np.int64)
+            sub = tuple(scenarios[i] for i in idx)
+            parts.append((idx, _run(sub, params, opt, h_b / m, n_b * m, stride * m)))
+        return parts
+
+    out = _merge(run_groups(range(N), factors), N, n_ctrl)
     refined = np.zeros(N, dtype=bool)
     if opt.refine_divergence:
-        bad = np.flatnonzero(~np.isnan(out["diverged_at"]))
-        for m in sorted(set(factors[bad].tolist())):   # one batch per step factor
-            idx = bad[factors[bad] == m]
-            mm = int(m) * REFINE_FACTOR
-            fine = _run(tuple(scenarios[i] for i in idx), params, opt, h / mm, n_steps * mm,
-                        stride * mm)
-            _scatter(out, idx, fine)
-            factors[idx] = mm
-            refined[idx] = True
+        bad = np.flatnonzero(~np.isnan(out["diverged_at"]) | ~np.isnan(out["twin_diverged_at"]))
+        if bad.size:
+            mult = factors * REFINE_FACTOR
+            for idx, fine in run_groups(bad.tolist(), mult):
+                _scatter(out, idx, fine)
+            factors[bad] = mult[bad]
+            refined[bad] = True
     diverged_at = out["diverged_at"]
     alive = np.isnan(diverged_at)
     acc = out["metrics"][:, :3].T
-    mx = out["metrics"][:, 3:].T
+    mx = out["metrics"][:, 3:5].T
     rec = None
     if stride:
         n_rec = out["rec_et"].shape[0]
-        rec = {"t_s": np.arange(n_rec) * stride * h, "e_tangential_m": out["rec_et"],
-               "e_force_N": out["rec_eF"], "x_m": out["rec_x"]}
+        if np.all(hb == hb[0]) and np.all(nb == nb[0]):
+            t_s = np.arange(n_rec) * stride * hb[0]
+        else:   # scenarios on different step grids: one time column each
+            t_s = np.full((n_rec, N), np.nan)
+            for i in range(N):
+                k = int(nb[i]) // stride + 1
+                t_s[:k, i] = np.arange(k) * stride * hb[i]
+        rec = {"t_s": t_s, "e_tangential_m": out["rec_et"],
+               "e_force_N": out["rec_eF"], "x_m": out["rec_x"],
+               "drive_command": out["rec_tau"]}
 
-    n_metric0 = int(math.ceil(opt.t_metric_start_s / h - 1e-9))
-    window = (n_steps - n_metric0) * h
-    hs = h / factors
-    rms = np.sqrt(acc * hs / window) if window > 0 else np.full((3, N), np.nan)
+    n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
+    window = (nb - n_metric0) * hb
+    hs = hb / factors
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.where(window > 0, np.sqrt(acc * hs / window), np.nan)
+        rms_cmd = np.sqrt(out["metrics"][:, 5:7] * (hs / window)[:, None])
+        rms_noise = np.sqrt(out["noise_acc"] * (hs / window)[:, None])
+    noisy = np.array([s.conditions.noisy for s in scenarios])
+    twin_ok = np.isnan(out["twin_diverged_at"])
+    rms_noise[~(noisy & twin_ok)] = np.nan
     nan = np.where(alive, 1.0, np.nan)
     res = SimulationResult(
         scenarios=scenarios,
@@ -555,11 +735,17 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         rms_position_m=rms[0] * nan, rms_force_N=rms[1] * nan,
         rms_position_euclid_m=rms[2] * nan,
         max_position_m=mx[0] * nan, max_force_N=mx[1] * nan,
-        dt_s=h, wall_s=time.perf_counter() - wall0,
+        dt_s=float(hb[0]), wall_s=time.perf_counter() - wall0,
         final_state=out["final"], trajectories=rec,
         deviation_N=out["deviation"], period_s=out["period"],
-        extension_diverged=out["ext_diverged"], late_deviation_N=out["late_dev"], settle_N=opt.settle_N, t_end_s=opt.t_end_s,
+        extension_diverged=out["ext_diverged"], late_deviation_N=out["late_dev"],
+        settle_N=opt.settle_N, t_end_s=opt.t_end_s,
         refined=refined, dt_used_s=hs,
+        rms_drive_command=rms_cmd * nan[:, None],
+        rms_noise_drive_command=rms_noise * nan[:, None],
+        saturated_samples=out["sat_count"],
+        twin_diverged_at_s=out["twin_diverged_at"],
+        t_horizon_s=nb * hb,
     )
     object.__setattr__(res, "status", res.classify())
     return res
