@@ -6,7 +6,11 @@ the grid with ``solve_ivp`` (LSODA, Python right-hand side, rtol 1e-8). Prints t
 of the grid, the time per run, the speed-up per run against solve_ivp, the agreement of the
 RMS errors, and the peak memory.
 
-Usage: python experiments/bench_simulate.py [--dt 2e-4] [--skip-reference]
+A second batch runs the same grid under evaluation conditions: a digital force controller
+at T_s = 1/4000 s (Tustin) with force-sensor noise σ = 0.5 N (each noisy run is integrated
+twice: with noise and its noise-free twin) and drive limits.
+
+Usage: python experiments/bench_simulate.py [--dt 2e-4] [--skip-reference] [--skip-conditions]
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 import numpy as np
 
 from rtverify.controller import pd_controller
+from rtverify.model import EvaluationConditions
 from rtverify.simulate import Scenario, SimulationOptions, simulate
 from rtverify.simulate._reference import simulate_reference
 
@@ -28,6 +33,8 @@ def main() -> None:
     ap.add_argument("--delta-factor", type=float, default=1e3,
                     help="tame-differentiator pole δ = factor·ω0 (rad/s per rad/s)")
     ap.add_argument("--skip-reference", action="store_true", help="do not run solve_ivp")
+    ap.add_argument("--skip-conditions", action="store_true",
+                    help="do not run the sampled + noise batch")
     args = ap.parse_args()
 
     omega0 = np.linspace(50.0, 1000.0, 20)
@@ -44,6 +51,16 @@ def main() -> None:
     print(f"  time per run               {1e3 * per_run:8.2f} ms")
     print(f"  stable runs                {int(res.stable.sum()):8d} / {n}")
     print(f"  peak RSS                   {rss1 / 1024:8.1f} MiB (before the grid {rss0 / 1024:.1f} MiB)")
+    if not args.skip_conditions:
+        cond = EvaluationConditions(sample_period_s=1 / 4000, noise_std_N=0.5, seed=1,
+                                    torque_limit=(5e3, 2e3))
+        sampled = [Scenario(s.controller, s.tau_m_s, s.label, cond) for s in scenarios]
+        simulate(sampled[:1], options=SimulationOptions(t_end_s=0.01, dt_s=args.dt))  # compile
+        res_c = simulate(sampled, options=SimulationOptions(dt_s=args.dt))
+        print(f"sampled + noise: T_s = 1/4000 s, sigma = 0.5 N, step {res_c.dt_used_s.min():g} s")
+        print(f"  wall time of the grid      {res_c.wall_s:8.2f} s "
+              f"({res_c.wall_s / res.wall_s:.1f}x the ideal grid; noisy runs twice)")
+        print(f"  stable runs                {int(res_c.stable.sum()):8d} / {n}")
     if args.skip_reference:
         return
     # the reference scenario: omega0 = 400 rad/s (index of the nearest grid point), tau_m = 1/400 s

@@ -68,6 +68,109 @@ def _finite(name: str):
     return parse
 
 
+def _nonneg_int(name: str, hi: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer in [0, {hi}], got "
+                                             f"{text!r}") from None
+        if not 0 <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer in [0, {hi}], got "
+                                             f"{text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+def _nonneg(name: str, hi: float):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not 0 <= value <= hi:   # also refuses nan
+            raise argparse.ArgumentTypeError(f"{name} must be in [0, {hi:g}], got {text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+#: Option of each EvaluationConditions field (CLI messages name the option).
+_CONDITION_OPTIONS = {
+    "stiffness_N_per_m": "--stiffness", "sample_period_s": "--sample-period",
+    "delay_samples": "--delay-samples", "discretisation": "--discretisation",
+    "prewarp_rad_s": "--prewarp", "sample_whole_law": "--sample-whole-law",
+    "noise_std_N": "--noise-std", "noise_sample_period_s": "--noise-period", "seed": "--seed",
+    "torque_limit": "--torque-limit",
+}
+
+
+def _condition_args(s) -> None:
+    """The evaluation-condition options of ``simulate`` (all off by default)."""
+    g = s.add_argument_group("evaluation conditions (default: the paper's ideal loop)")
+    g.add_argument("--stiffness", type=_positive("--stiffness"), default=None,
+                   metavar="N_PER_M",
+                   help="true environment stiffness K_e (N/m) in [1e3, 1e10]; the control law "
+                        "keeps the nominal 1e6 N/m")
+    g.add_argument("--sample-period", type=_positive("--sample-period"), default=None,
+                   metavar="S", help="sampling period T_s (s) in [1e-6, 0.1] of a digital force "
+                                     "controller (zero-order hold); default continuous")
+    g.add_argument("--delay-samples", type=_nonneg_int("--delay-samples", 1000), default=0,
+                   metavar="D", help="computation delay in samples, 0..1000 (needs "
+                                     "--sample-period)")
+    g.add_argument("--discretisation", choices=("tustin", "zoh"), default="tustin",
+                   help="discretisation of the continuous controller (default tustin)")
+    g.add_argument("--prewarp", type=_positive("--prewarp"), default=None, metavar="RAD_S",
+                   help="Tustin prewarping frequency (rad/s) in (0, pi/T_s)")
+    g.add_argument("--sample-whole-law", action="store_true",
+                   help="sample and hold the whole commanded drive value, not only the force "
+                        "controller")
+    g.add_argument("--noise-std", type=_nonneg("--noise-std", 1e4), default=0.0, metavar="N",
+                   help="force-sensor noise standard deviation (N) in [0, 1e4], per Cartesian "
+                        "component of the measured F_e")
+    g.add_argument("--noise-period", type=_positive("--noise-period"), default=None,
+                   metavar="S", help="hold period of the noise (s); default T_s, or 1e-4 s "
+                                     "for a continuous controller")
+    g.add_argument("--seed", type=_nonneg_int("--seed", 2**63 - 1), default=0, metavar="INT",
+                   help="seed of the noise (integer >= 0, default 0)")
+    g.add_argument("--torque-limit", type=_positive("--torque-limit", allow_inf=True),
+                   nargs="+", default=None, metavar="NM",
+                   help="drive limits: one value for both drives, or two values (prismatic "
+                        "drive in N, rotational drive in N m); inf = unlimited")
+
+
+def _conditions(args):
+    """EvaluationConditions from the options; a bad combination exits 2 naming the option."""
+    from rtverify.model import EvaluationConditions
+    if args.torque_limit is not None and len(args.torque_limit) > 2:
+        raise UsageError("argument --torque-limit: one value (both drives) or two values "
+                         f"(prismatic N, rotational N m), got {len(args.torque_limit)}")
+    if args.stiffness is not None and not 1e3 <= args.stiffness <= 1e10:
+        raise UsageError(f"argument --stiffness: must be in [1e3, 1e10] N/m, got "
+                         f"{args.stiffness:g}")
+    if args.sample_period is not None and not 1e-6 <= args.sample_period <= 0.1:
+        raise UsageError(f"argument --sample-period: must be in [1e-6, 0.1] s, got "
+                         f"{args.sample_period:g}")
+    try:
+        return EvaluationConditions(
+            stiffness_N_per_m=args.stiffness, sample_period_s=args.sample_period,
+            delay_samples=args.delay_samples, discretisation=args.discretisation,
+            prewarp_rad_s=args.prewarp, sample_whole_law=args.sample_whole_law,
+            noise_std_N=args.noise_std, noise_sample_period_s=args.noise_period,
+            seed=args.seed,
+            torque_limit=None if args.torque_limit is None else tuple(args.torque_limit))
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"argument {_condition_option(str(exc))}: {exc}") from None
+
+
+def _condition_option(message: str) -> str:
+    """The option a condition error message is about (the first field it names)."""
+    hits = [(message.find(f"`{k}"), o) for k, o in _CONDITION_OPTIONS.items()
+            if f"`{k}" in message]
+    return min(hits)[1] if hits else "--sample-period"
+
+
 def _emit(args, payload: dict, lines: list[str]) -> None:
     if args.json:
         print(_io.dumps(payload, allow_nan=False))
@@ -136,14 +239,20 @@ def cmd_simulate(args) -> int:
     except ValueError as exc:
         raise UsageError(f"argument --dt: {exc}") from None
     options = SimulationOptions(**opts)
+    cond = _conditions(args)
     wall0 = time.perf_counter()
     try:
-        res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
+        res = simulate([Scenario(ctrl, args.tau_m, label=args.controller, conditions=cond)],
+                       params, options)
     except ValueError as exc:     # a refused step count or controller realisation
-        arg = "--tau-m" if "tau_m_s" in str(exc) else "--dt" if "dt_s" in str(exc) else \
+        msg = str(exc)
+        arg = "--tau-m" if "tau_m_s" in msg else "--dt" if "dt_s" in msg else \
+            "--noise-std" if "noise" in msg else \
+            _condition_option(msg) if any(f"`{k}" in msg for k in _CONDITION_OPTIONS) else \
             "--delta" if args.controller == "pd" else "--omega0"
         raise UsageError(f"argument {arg}: {exc}") from None
     row = res.row(0)
+    extra = res.condition_row(0)
     # the one instability rule: SimulationResult.classify (diverged, contact lost, growing)
     status = row["status"]
     stable = status == "stable"
@@ -157,6 +266,11 @@ def cmd_simulate(args) -> int:
         "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
         **{k: (row[k] if stable else None) for k in metrics},
         "bounded_rms_force_N": row["rms_force_N"],
+        "conditions": cond.as_dict(),
+        "rms_drive_command": extra["rms_drive_command"],
+        "rms_noise_drive_command": extra["rms_noise_drive_command"],
+        "saturated_samples": extra["saturated_samples"],
+        "dt_used_s": extra["dt_used_s"],
         "wall_s": time.perf_counter() - wall0,
     }
     where = "" if args.omega0 is None else f" at omega0 = {args.omega0:g} rad/s,"
@@ -170,6 +284,16 @@ def cmd_simulate(args) -> int:
     else:
         lines.append(f"  not stabilised ({status}); RMS force error of the bounded run "
                      f"{row['rms_force_N']:.4g} N")
+    if not cond.is_default and status != "diverged":
+        cmd = extra["rms_drive_command"]
+        lines.append(f"  RMS drive command             {cmd[0]:.4e} N, {cmd[1]:.4e} N m")
+        noise = extra["rms_noise_drive_command"]
+        if noise[0] is not None:
+            lines.append(f"  RMS drive command from noise  {noise[0]:.4e} N, {noise[1]:.4e} N m")
+        if cond.torque_limit is not None:
+            sat = extra["saturated_samples"]
+            lines.append(f"  saturated samples             {sat[0]} (F), {sat[1]} (M) at a "
+                         f"step of {extra['dt_used_s']:.4g} s")
     _emit(args, payload, lines)
     return 0
 
@@ -384,6 +508,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=_positive("--dt"), default=None, help="fixed step (s)")
     s.add_argument("--theta2", type=_finite("--theta2"), default=10.0,
                    help="theta2 (kg m), Table 1 value 10 by default")
+    _condition_args(s)
     s.set_defaults(func=cmd_simulate)
 
     d = sub.add_parser("design", help="design a force controller")

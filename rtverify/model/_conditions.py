@@ -147,8 +147,8 @@ class EvaluationConditions:
         set_("noise_std_N", float(sigma))
         Tn = _optional_positive("noise_sample_period_s", self.noise_sample_period_s)
         if Tn is not None and Ts is not None and not _is_multiple(Ts, Tn):
-            raise ValueError(f"`sample_period_s` = {Ts:g} s must be an integer multiple of "
-                             f"`noise_sample_period_s` = {Tn:g} s")
+            raise ValueError(f"`noise_sample_period_s` = {Tn:g} s must divide "
+                             f"`sample_period_s` = {Ts:g} s (T_s an integer multiple of it)")
         set_("noise_sample_period_s", Tn)
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, (numbers.Integral, np.integer)):

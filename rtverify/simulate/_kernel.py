@@ -198,7 +198,7 @@ def _sample(x, xn, e, e_prev, Ad, Bd, Cd, Ddisc, Dback):
 def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
              Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, lag, inv_tau, rate, z_init, y_init,
              max_pos, max_force, settle_N, rec_stride, rec_et, rec_eF, rec_x, rec_tau,
-             metrics, deviation, late_dev, final, do_record,
+             rec_eFm, metrics, deviation, late_dev, final, do_record,
              mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, lim, sat_count,
              tau_ref, ref_mode, noise_acc):
     """Integrate scenario i once; returns (divergence time or NaN, contact lost,
@@ -330,6 +330,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                 rec_x[j, 1] = y[0] * math.sin(y[1])
                 rec_tau[j, 0] = tau1
                 rec_tau[j, 1] = tau2
+                rec_eFm[j] = em
             if k >= n_metric0:
                 w = 0.5 if (k == n_metric0 or k == n_steps) else 1.0
                 acc0 += w * s1[2] * s1[2]
@@ -393,7 +394,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
 @numba.njit(cache=True, parallel=True)
 def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd,
               has_lag, inv_tau, rate_in, z_init, y_init, max_pos, max_force, settle_N, rec_stride,
-              rec_et, rec_eF, rec_x, rec_tau, metrics, diverged_at, contact_lost, final,
+              rec_et, rec_eF, rec_x, rec_tau, rec_eFm, metrics, diverged_at, contact_lost, final,
               deviation, late_dev, ext_diverged,
               mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, limits, sat_count,
               noise_rms, twin_diverged_at):
@@ -438,7 +439,7 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
                 i, P[i], n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                 Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
                 inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
-                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i], rec_eFm[:, i],
                 metrics[i], deviation[i], late, final[i], False,
                 mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
                 0, limits[i], cnt, tau_ref, 1, acc)
@@ -452,7 +453,7 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
                 i, P[i], n_steps, 0, h, n_metric0, q, qi, frac_q, ring_n,
                 Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
                 inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
-                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i], rec_eFm[:, i],
                 metrics[i], dummy_dev, dummy_late, final[i], True,
                 mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
                 m_n[i], limits[i], cnt, tau_ref, ref2, acc)
@@ -461,7 +462,7 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
                 i, P[i], n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                 Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
                 inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
-                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i],
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i], rec_eFm[:, i],
                 metrics[i], deviation[i], late, final[i], True,
                 mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
                 0, limits[i], cnt, tau_ref, 0, acc)

@@ -132,7 +132,10 @@ class SimulationResult:
         controller order n of the batch.
     trajectories : dict or None
         With ``record_stride``: ``t_s`` (n,), ``e_tangential_m``, ``e_force_N`` (n, N),
-        ``x_m`` (n, N, 2).
+        ``x_m`` (n, N, 2), ``drive_command`` (n, N, 2) (commanded τ after the limit, N and
+        N·m) and ``e_force_measured_N`` (n, N) (the force error the controller reads, with
+        the sensor noise). ``t_s`` is (n, N), NaN-padded, when the scenarios run on
+        different step grids (sampled or noisy ones).
     deviation_N : ndarray, shape (N, n_periods)
         deviation_N[i, j] = max over the task period (jP, (j+1)P] of
         D(t) = |e_F(t) − e_F(t − P)| (N); NaN where not simulated (column 0 is always NaN:
@@ -499,6 +502,7 @@ def _run(scenarios, params, opt, h, n_steps, stride):
     out = {
         "rec_et": np.full((n_rec, N), np.nan), "rec_eF": np.full((n_rec, N), np.nan),
         "rec_x": np.full((n_rec, N, 2), np.nan), "rec_tau": np.full((n_rec, N, 2), np.nan),
+        "rec_eFm": np.full((n_rec, N), np.nan),
         "metrics": np.zeros((N, 7)),
         "diverged_at": np.full(N, np.nan), "contact_lost": np.zeros(N, dtype=np.bool_),
         "final": np.zeros((N, 6 + C.shape[1])), "deviation": np.full((N, n_per), np.nan),
@@ -509,7 +513,7 @@ def _run(scenarios, params, opt, h, n_steps, stride):
     run_batch(P, n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h,
               C, D, Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m,
               opt.max_force_error_N, opt.settle_N, stride, out["rec_et"], out["rec_eF"],
-              out["rec_x"], out["rec_tau"], out["metrics"], out["diverged_at"],
+              out["rec_x"], out["rec_tau"], out["rec_eFm"], out["metrics"], out["diverged_at"],
               out["contact_lost"], out["final"], out["deviation"], out["late_dev"],
               out["ext_diverged"], mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n,
               limits, out["sat_count"], out["noise_acc"], out["twin_diverged_at"])
@@ -553,7 +557,7 @@ def _base_grid(opt: SimulationOptions, cond: EvaluationConditions) -> tuple[floa
     return h, int(math.ceil(opt.t_end_s / h - 1e-9))
 
 
-_REC = ("rec_et", "rec_eF", "rec_x", "rec_tau")
+_REC = ("rec_et", "rec_eF", "rec_x", "rec_tau", "rec_eFm")
 _PER = ("metrics", "diverged_at", "contact_lost", "ext_diverged", "late_dev", "sat_count",
         "noise_acc", "twin_diverged_at")
 
@@ -579,6 +583,7 @@ def _merge(parts, N, n_ctrl):
     out = {
         "rec_et": np.full((n_rec, N), np.nan), "rec_eF": np.full((n_rec, N), np.nan),
         "rec_x": np.full((n_rec, N, 2), np.nan), "rec_tau": np.full((n_rec, N, 2), np.nan),
+        "rec_eFm": np.full((n_rec, N), np.nan),
         "metrics": np.zeros((N, 7)), "diverged_at": np.full(N, np.nan),
         "contact_lost": np.zeros(N, dtype=bool), "final": np.zeros((N, 6 + n_ctrl)),
         "deviation": np.full((N, n_per), np.nan), "ext_diverged": np.zeros(N, dtype=bool),
@@ -714,7 +719,7 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
                 t_s[:k, i] = np.arange(k) * stride * hb[i]
         rec = {"t_s": t_s, "e_tangential_m": out["rec_et"],
                "e_force_N": out["rec_eF"], "x_m": out["rec_x"],
-               "drive_command": out["rec_tau"]}
+               "drive_command": out["rec_tau"], "e_force_measured_N": out["rec_eFm"]}
 
     n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
     window = (nb - n_metric0) * hb
