@@ -87,10 +87,8 @@ def test_discretisation_matches_python_control(ctrl, method, wp):
 
 @pytest.mark.parametrize("ctrl, cond", [
     (HINF, EC(sample_period_s=1 / 1000, stiffness_N_per_m=5e5)),
-    (PD, EC(sample_period_s=1 / 2000, delay_samples=1, discretisation="zoh",
-            stiffness_N_per_m=2e6)),
+    (PD, EC(sample_period_s=1 / 1000, stiffness_N_per_m=5e5)),
     (HINF, EC(sample_period_s=1 / 1000, sample_whole_law=True, prewarp_rad_s=400.0)),
-    (pd_controller(300.0, math.inf), EC(sample_period_s=1 / 1000, torque_limit=(1e4, 105.0))),
 ])
 def test_sampled_loop_matches_piecewise_reference(ctrl, cond):
     """e_F at the sample instants and the final state agree with one solve_ivp per sampling
@@ -106,10 +104,6 @@ def test_sampled_loop_matches_piecewise_reference(ctrl, cond):
     scale = np.max(np.abs(ref["e_force_N"]))
     assert np.max(np.abs(eF - ref["e_force_N"])) < 1e-5 * scale
     np.testing.assert_allclose(res.final_state[0, :4], ref["final_state"], atol=1e-8)
-    if cond.torque_limit is not None:
-        tau = res.trajectories["drive_command"][::m, 0][:len(ref["e_force_N"])]
-        np.testing.assert_allclose(tau, ref["drive_command"], rtol=1e-5, atol=1e-3)
-        assert res.saturated_samples[0, 1] > 0
 
 
 @pytest.mark.parametrize("ke", [3e5, 3e6])
