@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Sequence
 
 from rtverify.model import StudyParams
+from rtverify.pipeline._provenance import command_line, provenance
 from rtverify.refute import TAU_GRID_S, run_refutation
 from rtverify.report import write_refutation
 
@@ -16,7 +17,7 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
            tau_grid_s: Sequence[float] = TAU_GRID_S, params: StudyParams | None = None,
            sim_options: dict | None = None, cache: bool = True, lmi: bool = True,
            convergence_check: bool = True, progress: bool = True,
-           write: bool = True) -> dict:
+           write: bool = True, command: str | None = None) -> dict:
     """Run the refutation study (:func:`rtverify.refute.run_refutation`) and write its outputs.
 
     Parameters
@@ -46,19 +47,29 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
         tqdm progress bars on stderr.
     write : bool
         Write the files (False: return the summary only).
+    command : str, optional
+        The command recorded in the provenance (default: the equivalent
+        ``rtverify refute --out ...`` command line).
 
     Returns
     -------
     dict
         JSON-ready summary: ``criterion``, ``ranking`` (list of rows), ``ranking_bandwidth``,
         ``verdict``, ``verdict_bandwidth``, ``n_members``, ``n_qualified``, ``timings_s``,
-        ``cache`` (hits/misses), ``files``.
+        ``cache`` (hits/misses), ``files``, ``provenance`` (command, git commit, dirty flag,
+        package versions, date).
     """
     out = Path(out_dir)
+    if command is None:
+        command = command_line("refute", {"out": out, "jobs": jobs,
+                                          "candidates": None if candidates is None else ",".join(
+                                              getattr(c, "name", c) for c in candidates)})
+    prov = provenance(command)
     result = run_refutation(out / "cache" if cache else None, jobs=jobs, candidates=candidates,
                             tau_grid_s=tau_grid_s, params=params, sim_options=sim_options,
                             lmi=lmi, convergence_check=convergence_check, progress=progress)
     summary = result.summary
+    summary["provenance"] = prov
     if write:
         summary["files"] = write_refutation(out, result)
     return summary

@@ -100,7 +100,8 @@ class Candidate:
     name : str
         Registry key (also used in tables); letters, digits and ``_``.
     label : str
-        Human-readable name (plain text; the LaTeX writer escapes it).
+        Human-readable name shown in the report's tables and figures (plain Unicode text,
+        e.g. ``"H∞, W₃ = lag cover"``; the LaTeX writer maps the symbols to math).
     family : str
         ``"pd"``, ``"hinf"``, ``"h2"``, ``"classical"`` or ``"optimised"`` (free text).
     design : callable
@@ -752,7 +753,7 @@ def _register_defaults() -> None:
         description="PD with (k_p, k_d) tuned on the surrogate under the lag-margin "
                     "constraint: a stronger PD baseline"))
     register_candidate(Candidate(
-        "pd_lag", "PD + lag / PID", "classical", design_pd_lag,
+        "pd_lag", "PD × lag / PID", "classical", design_pd_lag,
         grid=tuple({"omega0_rad_s": w, "zero_ratio": z, "boost": b}
                    for w in (300.0, 350.0, 400.0) for z in (0.05, 0.1, 0.2)
                    for b in (10.0, math.inf)),
@@ -761,7 +762,7 @@ def _register_defaults() -> None:
         description="classical loop shaping: low-frequency boost (or integrator) below "
                     "crossover; w0 set by the certified margin"))
     register_candidate(Candidate(
-        "hinf_lag_cover", "Hinf, W3 = lag cover", "hinf", design_hinf_lag_cover,
+        "hinf_lag_cover", "H∞, W₃ = lag cover", "hinf", design_hinf_lag_cover,
         grid=tuple({"omega0_rad_s": w, "m1": m} for w in (200.0, 300.0, 400.0)
                    for m in (2, 3)),
         edge={"knob": "omega0_rad_s", "lo": 100.0, "hi": 3000.0, "base": {"m1": 2},
@@ -769,7 +770,7 @@ def _register_defaults() -> None:
         description="W3 = tau s/(tau s + 1) covers the lag for every tau <= 1/200 s as "
                     "multiplicative uncertainty; paper W1, max rho"))
     register_candidate(Candidate(
-        "hinf_nominal_lag", "Hinf, lag in design plant", "hinf", design_hinf_nominal_lag,
+        "hinf_nominal_lag", "H∞, lag in design plant", "hinf", design_hinf_nominal_lag,
         grid=tuple({"omega0_rad_s": w, "tau_design_s": t} for w in (300.0, 400.0)
                    for t in (1.0 / 400.0, 1.0 / 200.0)),
         edge={"knob": "omega0_rad_s", "lo": 100.0, "hi": 1500.0,
@@ -777,7 +778,7 @@ def _register_defaults() -> None:
         description="paper weights on 1/(s^2 (tau_d s + 1) + tau_d kappa s): the lag and the "
                     "lagged force compensation in the design model"))
     register_candidate(Candidate(
-        "h2_lag_cover", "H2, strictly proper W1, lag cover", "h2", design_h2_lag_cover,
+        "h2_lag_cover", "H₂, strictly proper W₁, lag cover", "h2", design_h2_lag_cover,
         grid=tuple({"omega0_rad_s": w, "rho": r} for w in (300.0, 400.0)
                    for r in (0.3, 1.0)),
         edge={"knob": "omega0_rad_s", "lo": 50.0, "hi": 3000.0, "base": {"rho": 1.0},
