@@ -7,8 +7,9 @@ grid, and ranks the qualified designs on the worst-case RMS normal force error.
 
 Writes into ``--out`` (default ``results/refute``): ``refute_ranking.csv`` (atomically),
 ``refute_members.csv``, ``refute_table.tex`` (booktabs), ``refute_tau_max.{png,pdf}``,
-``refute_section.tex`` and ``refute_summary.json``; with ``--paper`` also copies the table,
-section and figure into ``paper/``.
+``refute_section.tex`` and ``refute_summary.json``; with ``--paper`` also copies the results
+(summary and CSV tables) into ``paper/refute/``, from which ``rtverify reproduce`` renders the
+report's refutation section, and the table into ``paper/refute_table.tex``.
 
 Usage: python experiments/refute.py [--out DIR] [--jobs N] [--candidates a,b] [--json]
 """
@@ -30,7 +31,7 @@ def main(argv=None) -> int:
                     help="comma-separated candidate names (default: all registered)")
     ap.add_argument("--no-cache", action="store_true", help="ignore and do not write the cache")
     ap.add_argument("--paper", action="store_true",
-                    help="copy refute_section.tex, refute_table.tex and the figure to paper/")
+                    help="copy the results to paper/refute/ and the table to paper/")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = ap.parse_args(argv)
     if args.jobs is not None and args.jobs < 1:
@@ -43,11 +44,11 @@ def main(argv=None) -> int:
                      progress=not args.json)
     if args.paper:
         root = Path(__file__).resolve().parent.parent / "paper"
-        for f in ("refute_section.tex", "refute_table.tex", "refute_tau_max.pdf",
-                  "refute_tau_max.png"):
-            src = Path(args.out) / f
-            if src.is_file():
-                shutil.copyfile(src, root / f)
+        (root / "refute").mkdir(exist_ok=True)
+        for f in ("refute_summary.json", "refute_members.csv", "refute_ranking.csv",
+                  "refute_ranking_bandwidth.csv", "refute_simulations.csv"):
+            shutil.copyfile(Path(args.out) / f, root / "refute" / f)
+        shutil.copyfile(Path(args.out) / "refute_table.tex", root / "refute_table.tex")
     if args.json:
         print(json.dumps(summary, default=str))
         return 0

@@ -15,8 +15,8 @@ def _tex_rows():
         if line.startswith("\\multicolumn"):
             cur = []
             groups.append(cur)
-        m = re.match(r"^(\d+) & .* & (\d+) & \\num\{([^}]*)\} & \\num\{([^}]*)\} & "
-                     r"\\num\{([^}]*)\} & \\num\{([^}]*)\} \\\\$", line)
+        num = r"(?:\\num\{)?([-+.\deE]+)\}?"       # siunitx S cell (or \num{})
+        m = re.match(rf"^(\d+) & .* & (\d+) & {num} & {num} & {num} & {num} \\\\$", line)
         if m and cur is not None:
             cur.append([int(m.group(2))] + [float(m.group(i)) for i in range(3, 7)])
     return groups

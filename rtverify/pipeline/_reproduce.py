@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import sys
@@ -15,17 +16,24 @@ from pathlib import Path
 import pandas as pd
 
 from rtverify.report._compile import PAPER_DIR, ReportBuild, compile_report
+from rtverify.report._latex import latex_escape
 from rtverify.report._paper import (design_summary, make_fig05, make_fig06_07_08, make_fig09_10,
                                     make_fig11_12, make_fig_stability, make_tables)
+from rtverify.report._refute import load_refutation, write_refutation
 from rtverify._io import atomic_write_text
+from rtverify.pipeline._provenance import command_line, provenance
 from rtverify.study._claims import check_claims
 from rtverify.study._config import StudyConfig, load_config
-from rtverify.study._spec import ScenarioSpec
-from rtverify.study._study import certified_margins, run_study
+from rtverify.study._spec import ScenarioSpec, code_salt
+from rtverify.study._study import certified_margins, run_study, stability_limits
 from rtverify.study._sweep import write_table
 from rtverify.study._timeresponse import time_response
 
-__all__ = ["reproduce", "ReproduceResult", "time_response_specs"]
+__all__ = ["reproduce", "ReproduceResult", "time_response_specs", "REFUTE_DIR"]
+
+#: The committed results of ``rtverify refute`` (written by ``experiments/refute.py --paper``),
+#: re-rendered into the report when the output directory has no ``refute/`` of its own.
+REFUTE_DIR = PAPER_DIR / "refute"
 
 
 @dataclass
@@ -42,6 +50,14 @@ class ReproduceResult:
         All sweep rows (``sweep`` and ``variant`` columns).
     claims : DataFrame
         ``claim_id``, ``claim``, ``evidence``, ``verdict``.
+    limits : DataFrame
+        LMI and Floquet ω0 limits (:func:`rtverify.study.stability_limits`).
+    provenance : dict
+        Command, git commit, dirty flag, package versions, date of this run.
+    sources : dict
+        Per part of the report (``designs``, ``sweeps``, ``time_response``, ``certify``,
+        ``limits``, ``refute``): whether it was computed in this run or taken from the cache
+        (and from which run), as one sentence.
     report : ReportBuild
         ``compiled`` / ``skipped`` (no latexmk; message says what to install) / ``failed``.
     figures, tables : list of Path
@@ -53,6 +69,9 @@ class ReproduceResult:
     designs: pd.DataFrame | None = None
     certified: pd.DataFrame | None = None
     claims: pd.DataFrame | None = None
+    limits: pd.DataFrame | None = None
+    provenance: dict = field(default_factory=dict)
+    sources: dict = field(default_factory=dict)
     report: ReportBuild | None = None
     figures: list = field(default_factory=list)
     tables: list = field(default_factory=list)
@@ -74,6 +93,7 @@ class ReproduceResult:
                 "claims": [] if self.claims is None else
                 [{"claim_id": r.claim_id, "verdict": r.verdict} for r in self.claims.itertuples()],
                 "n_scenarios": 0 if self.results is None else int(len(self.results)),
+                "provenance": self.provenance, "sources": self.sources,
                 "figures": [rel(p) for p in self.figures if str(p).endswith(".png")]}
 
 
@@ -91,18 +111,164 @@ def time_response_specs(cfg: StudyConfig) -> list[ScenarioSpec]:
     return out
 
 
+def _count_files(d: Path) -> int:
+    return sum(1 for _ in d.glob("*")) if d.is_dir() else 0
+
+
+def _runs_log(cache: Path) -> list[dict]:
+    f = cache / "runs.jsonl"
+    if not f.is_file():
+        return []
+    out = []
+    for line in f.read_text("utf-8").splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out
+
+
+def _filled_by(runs: list[dict], part: str, salt: str) -> str:
+    """Which earlier run of this cache computed ``part`` with the same code (a phrase)."""
+    for r in reversed(runs):
+        if r.get("salt") == salt and r.get("computed", {}).get(part):
+            commit = (r.get("commit") or "")[:12]
+            return (f"written by the run of {r.get('date_utc', '?')}"
+                    + (f" at commit {commit}" if commit else "")
+                    + (" with uncommitted changes" if r.get("dirty") else ""))
+    return "written by an earlier run with the same code (not recorded)"
+
+
+def _source_phrase(part: str, computed, total, runs, salt) -> str:
+    """Plain-text sentence: computed in this run, or from the cache and by which run."""
+    if total is not None:
+        if computed == total:
+            return f"all {total} distinct scenarios computed in this run"
+        cached = f"from the cache of this output directory, {_filled_by(runs, part, salt)}"
+        if computed == 0:
+            return f"all {total} distinct scenarios taken {cached}"
+        return f"{computed} of {total} distinct scenarios computed in this run, the rest {cached}"
+    if computed:
+        return "computed in this run"
+    return f"taken from the cache of this output directory, {_filled_by(runs, part, salt)}"
+
+
+def _delta_tex(v) -> str:
+    v = float(v)
+    if math.isinf(v):
+        return r"$\delta=\infty$"
+    k = math.log10(v)
+    num = f"10^{{{round(k)}}}" if abs(k - round(k)) < 1e-9 else f"{v:g}"
+    return rf"$\delta={num}$\,\unit{{\radian\per\second}}"
+
+
+def _meta_tex(cfg: StudyConfig, R: "ReproduceResult", responses) -> str:
+    """``\\gen...`` macros used by ``paper/main.tex`` (all LaTeX)."""
+    sim = cfg.simulation
+    tr = cfg.time_response or {}
+    specs = time_response_specs(cfg)
+    pds = [(c.label, dict(c.options).get("delta_rad_s")) for c in cfg.controllers.values()
+           if c.kind == "pd"]
+    deltas = [d for _, d in pds if d is not None]
+    try:
+        from rtverify.design import DEFAULT_EPS_REL as eps
+        eps_tex = f"10^{{{round(math.log10(eps))}}}"
+    except ImportError:
+        eps_tex = r"\mathrm{?}"
+    prov = R.provenance
+    macros = {
+        "config": latex_escape(Path(cfg.source).name),
+        "nscenarios": str(int(len(R.results))),
+        "date": latex_escape(prov.get("date_utc", "")[:10]),
+        "tend": f"{sim.get('t_end_s', 2.0):g}", "dt": f"{sim.get('dt_s', 1e-4):g}",
+        "tmetric": f"{sim.get('t_metric_start_s', 1.0):g}",
+        "trwzero": f"{tr.get('omega0_rad_s', 400.0):g}",
+        "trtau": f"{tr.get('tau_m_s', 0.0025) * 1e3:g}",
+        "thetatwo": f"{specs[0].theta2_kg_m:g}" if specs else "10",
+        "trmain": latex_escape(specs[0].label) if specs else "--",
+        "deltas": (" and ".join(_delta_tex(d) for d in dict.fromkeys(deltas))
+                   if deltas else "the design default $\\delta$"),
+        "deltamain": _delta_tex(deltas[0]) if deltas else "the design default $\\delta$",
+        "eps": eps_tex,
+    }
+    for part in ("designs", "sweeps", "time_response", "certify", "limits", "refute"):
+        macros["src" + part.replace("_", "")] = latex_escape(R.sources.get(part, "not computed"))
+    return "% generated by rtverify reproduce -- do not edit\n" + "\n".join(
+        rf"\newcommand{{\gen{k}}}{{{v}}}" for k, v in macros.items()) + "\n"
+
+
+def _provenance_tex(R: "ReproduceResult", cfg: StudyConfig) -> str:
+    p = R.provenance
+    commit = p.get("commit")
+    code = ("not a git checkout" if not commit else
+            f"git commit \\texttt{{{commit}}}"
+            + (", \\textbf{with uncommitted changes}" if p.get("dirty") else
+               ", clean" if p.get("dirty") is False else ""))
+    soft = ", ".join([f"Python {latex_escape(p.get('python', '?'))}"]
+                     + [f"{latex_escape(k)} {latex_escape(v)}"
+                        for k, v in p.get("packages", {}).items()])
+    parts = {"designs": "designs", "sweeps": "sweeps", "time_response": "time responses",
+             "certify": "lag margins", "limits": "LMI and Floquet limits",
+             "refute": "refutation"}
+    src = "; ".join(f"{name}: {latex_escape(R.sources[k])}" for k, name in parts.items()
+                    if k in R.sources)
+    rows = [("command", f"\\texttt{{{latex_escape(p.get('command', '?'))}}}"),
+            ("code", code), ("date", latex_escape(p.get("date_utc", "?"))),
+            ("configuration", f"\\texttt{{{latex_escape(Path(cfg.source).name)}}}, "
+                              f"{int(len(R.results))} scenarios"),
+            ("software", soft), ("sources", src)]
+    return ("\\begin{tabular}{@{}>{\\bfseries}l>{\\raggedright\\arraybackslash}"
+            "p{0.83\\linewidth}@{}}\n"
+            + "\n".join(f"{k} & {v}\\\\" for k, v in rows) + "\n\\end{tabular}\n")
+
+
+def _provenance_phrase(prov: dict | None) -> str:
+    """Plain text: the command, commit and date of a provenance record."""
+    if not prov:
+        return "no provenance recorded"
+    commit = prov.get("commit")
+    code = ("code outside a git checkout" if not commit else f"commit {commit[:12]}"
+            + (" with uncommitted changes" if prov.get("dirty") else
+               " (clean)" if prov.get("dirty") is False else ""))
+    return f"{prov.get('command', '?')}, {code}, {prov.get('date_utc', '?')}"
+
+
+def _refutation(out: Path, rep_dir: Path, log) -> str:
+    """Re-render the refutation section into ``rep_dir``; the source sentence (plain text)."""
+    own = out / "refute"
+    if (own / "refute_summary.json").is_file():
+        src_dir, where = own, ("computed by rtverify refute into this output directory "
+                               "(refute/), not in this run")
+    elif (REFUTE_DIR / "refute_summary.json").is_file():
+        src_dir, where = REFUTE_DIR, ("taken from the results of rtverify refute committed "
+                                      "with the code (paper/refute/), not recomputed in this run")
+    else:
+        for name in ("refute_section.tex", "refute_tau_max.pdf"):
+            (rep_dir / name).unlink(missing_ok=True)
+        return "not available (no results of rtverify refute)"
+    try:
+        result = load_refutation(src_dir)
+        write_refutation(rep_dir, result, source=latex_escape(where), data=False)
+    except Exception as exc:  # noqa: BLE001 - the report must still compile without it
+        log(f"[reproduce] refutation section not rendered: {type(exc).__name__}: {exc}")
+        for name in ("refute_section.tex", "refute_tau_max.pdf"):
+            (rep_dir / name).unlink(missing_ok=True)
+        return "not available (its results could not be read)"
+    return f"{where}; that run: {_provenance_phrase(result.summary.get('provenance'))}"
+
+
 def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, scheduler=None,
               config: str | os.PathLike | StudyConfig = "paper",
               cache_dir: str | os.PathLike | None = None, compile_pdf: bool = True,
-              progress: bool = True, log=None) -> ReproduceResult:
+              progress: bool = True, log=None, command: str | None = None) -> ReproduceResult:
     """Run the paper study end to end: sweeps, certified margins, figures, tables, PDF.
 
     Parameters
     ----------
     out_dir : path-like
         Output root: ``results/`` (CSV/Parquet tables), ``figures/`` (PNG + PDF),
-        ``report/`` (``main.tex``, ``generated/`` and ``main.pdf``), ``cache/`` (rows),
-        ``timings.json``.
+        ``report/`` (``main.tex``, ``generated/`` and ``main.pdf``), ``cache/`` (rows, and
+        ``runs.jsonl``: which run computed what), ``timings.json``.
     jobs : int, optional
         Local worker processes (default: all cores).
     scheduler : str or dask.distributed.Client, optional
@@ -117,6 +283,9 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         Progress bars on stderr.
     log : callable, optional
         ``log(str)`` for stage messages (default: print to stderr).
+    command : str, optional
+        The command recorded in the report's provenance (default: the equivalent
+        ``rtverify reproduce --out ...`` command line).
 
     Returns
     -------
@@ -129,6 +298,14 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
     log = log or (lambda s: print(s, file=sys.stderr, flush=True))
     cfg = config if isinstance(config, StudyConfig) else load_config(config)
     R = ReproduceResult(out_dir=out)
+    if command is None:
+        command = command_line("reproduce", {
+            "out": out, "config": None if config == "paper" else
+            (cfg.source if isinstance(config, StudyConfig) else config),
+            "jobs": jobs, "scheduler": scheduler if isinstance(scheduler, str) else None})
+    R.provenance = provenance(command)
+    runs = _runs_log(cache)
+    salt = code_salt()
 
     @contextmanager
     def stage(name):
@@ -142,8 +319,10 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         w0 = cfg.time_response["omega0_rad_s"] if cfg.time_response else 400.0
         R.designs, ctrls = design_summary(cfg, w0)
         write_table(R.designs, res_dir / "designs")
-    # The sweeps run in worker processes; the certified margins and the recorded time
-    # responses are computed meanwhile in this process (threads), so all cores stay busy.
+    R.sources["designs"] = "computed in this run"
+    # The sweeps run in worker processes; the certified margins, the LMI/Floquet limits and
+    # the recorded time responses are computed meanwhile in this process (threads), so all
+    # cores stay busy.
     side_times: dict = {}
 
     def timed(name, fn, *a, **k):
@@ -153,9 +332,11 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         finally:
             side_times[name] = time.perf_counter() - t0
 
+    n_cert, n_traj = _count_files(cache / "certify"), _count_files(cache / "traj")
     with stage("sweeps+certify+time_response"):
-        with ThreadPoolExecutor(max_workers=2) as side:
+        with ThreadPoolExecutor(max_workers=3) as side:
             f_cert = side.submit(timed, "certify", certified_margins, cfg, cache_dir=cache)
+            f_lim = side.submit(timed, "limits", stability_limits, cfg, cache_dir=cache)
             f_tr = side.submit(timed, "time_response", time_response, time_response_specs(cfg),
                                record_stride=(cfg.time_response or {}).get("record_stride", 10),
                                cache_dir=cache)
@@ -164,14 +345,31 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
                                   progress=progress)
             side_times["sweeps"] = time.perf_counter() - t0
             R.certified = f_cert.result()
+            R.limits = f_lim.result()
             responses = f_tr.result()
         write_table(R.results, res_dir / "sweeps")
         for name, g in R.results.groupby("sweep", sort=False):
             write_table(g, res_dir / f"sweep_{name}", parquet=False)
         write_table(R.certified, res_dir / "certified_margins")
-    for k in ("sweeps", "certify", "time_response"):
+        if len(R.limits):
+            write_table(R.limits, res_dir / "stability_limits", parquet=False)
+    for k in ("sweeps", "certify", "limits", "time_response"):
         R.stage_times_s[f"  {k} (overlapped)"] = side_times.get(k, float("nan"))
         log(f"[reproduce]   {k}: {side_times.get(k, float('nan')):.1f} s (overlapped)")
+    computed = {
+        "sweeps": int(R.results.attrs.get("n_computed", 0)),
+        "certify": bool(len(R.certified)) and _count_files(cache / "certify") > n_cert,
+        "limits": bool(R.limits.attrs.get("computed", False)),
+        "time_response": bool(responses) and _count_files(cache / "traj") > n_traj,
+    }
+    R.sources["sweeps"] = _source_phrase("sweeps", computed["sweeps"],
+                                         int(R.results.attrs.get("n_distinct", 0)), runs, salt)
+    for part in ("certify", "limits", "time_response"):
+        R.sources[part] = _source_phrase(part, computed[part], None, runs, salt)
+    if not len(R.limits):
+        R.sources["limits"] = "not requested by the configuration"
+    if not len(R.certified):
+        R.sources["certify"] = "not available"
     with stage("claims"):
         R.claims = check_claims(R.results, R.designs, R.certified)
         write_table(R.claims, res_dir / "claims", parquet=False)
@@ -183,25 +381,23 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         R.figures += make_fig_stability(R.results, R.certified, fig_dir)
     with stage("tables"):
         gen = rep_dir / "generated"
-        R.tables = make_tables(R.results, R.designs, R.certified, R.claims, gen / "tables")
+        R.tables = make_tables(R.results, R.designs, R.certified, R.claims, gen / "tables",
+                               limits=R.limits)
         (gen / "figures").mkdir(parents=True, exist_ok=True)
         for p in R.figures:
             if p.suffix == ".pdf":
                 shutil.copyfile(p, gen / "figures" / p.name)
         shutil.copyfile(PAPER_DIR / "main.tex", rep_dir / "main.tex")
-        # The refutation section: from `rtverify refute --out OUT/refute` when it has
-        # been run into this output directory, else the copy committed in paper/ (written by
-        # `python experiments/refute.py --paper`).
-        ref_src = out / "refute" if (out / "refute" / "refute_section.tex").exists() else PAPER_DIR
-        for name in ("refute_section.tex", "refute_tau_max.pdf"):
-            if (ref_src / name).exists():
-                shutil.copyfile(ref_src / name, rep_dir / name)
-        meta = {"config": cfg.source, "n_scenarios": int(len(R.results)),
-                "design_available": bool(R.designs["source"].eq("rtverify.design").any())}
-        atomic_write_text(gen / "meta.tex", "% generated\n" + "\n".join(
-            rf"\newcommand{{\gen{k.replace('_', '')}}}{{{v}}}" for k, v in
-            (("config", cfg.source.replace("_", r"\_")), ("nscenarios", meta["n_scenarios"])))
-            + "\n")
+        # The refutation section: re-rendered from `rtverify refute --out OUT/refute` when it
+        # has been run into this output directory, else from the committed results.
+        R.sources["refute"] = _refutation(out, rep_dir, log)
+        atomic_write_text(gen / "meta.tex", _meta_tex(cfg, R, responses))
+        atomic_write_text(gen / "provenance.tex", _provenance_tex(R, cfg))
+    record = {k: R.provenance.get(k) for k in ("date_utc", "commit", "dirty", "command")}
+    record.update(salt=salt, computed=computed)
+    cache.mkdir(parents=True, exist_ok=True)
+    with open(cache / "runs.jsonl", "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(record) + "\n")
     if compile_pdf:
         with stage("latex"):
             R.report = compile_report(rep_dir)

@@ -5,6 +5,7 @@ The numbers come from :func:`rtverify.refute.run_refutation`; this module only f
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -13,13 +14,15 @@ import pandas as pd
 
 from rtverify import _io
 from rtverify._io import atomic_write_text
-from rtverify.refute import BEAT_RTOL, CONVERGENCE_RTOL, Refutation
+from rtverify.refute import BEAT_RTOL, CONVERGENCE_RTOL, Refutation, get_candidate
 from rtverify.report._latex import Column, latex_escape, latex_table
 
-__all__ = ["write_refutation", "latex_ranking_table", "latex_section"]
+__all__ = ["write_refutation", "load_refutation", "latex_ranking_table", "latex_section",
+           "member_params_tex", "provenance_tex", "PARAMETER_TEX"]
 
 
-def write_refutation(out_dir, result: Refutation) -> dict:
+def write_refutation(out_dir, result: Refutation, *, source: str | None = None,
+                     data: bool = True) -> dict:
     """Write the refutation's tables, LaTeX section and figure into ``out_dir``.
 
     Parameters
@@ -30,7 +33,12 @@ def write_refutation(out_dir, result: Refutation) -> dict:
         ``refute_section.tex``, ``refute_tau_max.{png,pdf}`` and ``refute_summary.json``
         (the summary with the file names).
     result : rtverify.refute.Refutation
-        The computed study.
+        The computed study (or one read back by :func:`load_refutation`).
+    source : str, optional
+        LaTeX phrase saying where the results come from (see :func:`latex_section`).
+    data : bool
+        Also write the CSV tables and the summary (False: only the LaTeX and the figure, to
+        re-render results read by :func:`load_refutation`).
 
     Returns
     -------
@@ -43,42 +51,45 @@ def write_refutation(out_dir, result: Refutation) -> dict:
     sims, summary = result.simulations, result.summary
     files = {}
     out.mkdir(parents=True, exist_ok=True)
-    for name, df in (("refute_members.csv", members_df), ("refute_ranking.csv", ranking),
-                     ("refute_ranking_bandwidth.csv", ranking_bw),
-                     ("refute_simulations.csv", sims)):
+    tables = [("refute_members.csv", members_df), ("refute_ranking.csv", ranking),
+              ("refute_ranking_bandwidth.csv", ranking_bw), ("refute_simulations.csv", sims)]
+    for name, df in tables if data else ():
         atomic_write_text(out / name, df.to_csv(index=False))
         files[name] = name
     table = latex_ranking_table(ranking, ranking_bw, summary)
     atomic_write_text(out / "refute_table.tex", table)
     files["table"] = "refute_table.tex"
-    atomic_write_text(out / "refute_section.tex", latex_section(summary, table))
+    atomic_write_text(out / "refute_section.tex", latex_section(summary, table, source))
     files["section"] = "refute_section.tex"
     try:
         files["figure"] = _figure(out, members_df, ranking, summary)
     except Exception as exc:  # noqa: BLE001 - a missing matplotlib must not lose the numbers
         files["figure_error"] = f"{type(exc).__name__}: {exc}"
-    summary = dict(summary, files=files)
-    atomic_write_text(out / "refute_summary.json",
-                      _io.dumps(summary, indent=1, sort_keys=True))
-    files["summary"] = "refute_summary.json"
+    if data:
+        summary = dict(summary, files=files)
+        atomic_write_text(out / "refute_summary.json",
+                          _io.dumps(summary, indent=1, sort_keys=True))
+        files["summary"] = "refute_summary.json"
     return files
 
 
-def _esc(text: str) -> str:
-    return latex_escape(text)
-
-
-_LABELS = {"pd": "PD (paper, $k_p=\\omega_0^2$, $k_d=2\\omega_0$)",
-           "pd_free": "PD, free gains (optimised)",
-           "pd_lag": "PD $\\times$ lag / PID",
-           "hinf_lag_cover": "$H_\\infty$, $W_3$ = lag cover",
-           "hinf_nominal_lag": "$H_\\infty$, lag in design plant",
-           "h2_lag_cover": "$H_2$, strictly proper $W_1$, lag cover",
-           "fixed_order_opt": "fixed order, optimised"}
-
-
 def _label(cand: str) -> str:
-    return _LABELS.get(cand, _esc(cand))
+    """LaTeX of a candidate's human label (the registry's ``label``)."""
+    try:
+        return latex_escape(get_candidate(cand).label)
+    except KeyError:
+        return latex_escape(cand.replace("_", " "))
+
+
+def _plain_label(cand: str) -> str:
+    """The registry label as plain text (matplotlib mathtext for the symbols)."""
+    try:
+        text = get_candidate(cand).label
+    except KeyError:
+        text = cand.replace("_", " ")
+    for a, b in (("H∞", r"$H_\infty$"), ("H₂", r"$H_2$"), ("W₃", r"$W_3$"), ("W₁", r"$W_1$")):
+        text = text.replace(a, b)
+    return text
 
 
 def _num(x, fmt="{:.3g}", scale=1.0):
@@ -89,9 +100,57 @@ def _num(x, fmt="{:.3g}", scale=1.0):
     return "--" if not math.isfinite(v) else fmt.format(v)
 
 
-def _member_params_tex(member_id: str) -> str:
+def _power_of_ten(v: float) -> str:
+    k = math.log10(v) if v > 0 else math.nan
+    if math.isfinite(k) and abs(k - round(k)) < 1e-9:
+        return f"$10^{{{round(k)}}}$"
+    return f"\\num{{{v:.4g}}}"
+
+
+def _rad_s(v: float) -> str:
+    return f"\\qty{{{v:.4g}}}{{\\radian\\per\\second}}"
+
+
+#: Human LaTeX of the design parameters in the members' ids: name -> value -> LaTeX.
+PARAMETER_TEX = {
+    "omega0_rad_s": lambda v: f"$\\omega_0={v:.4g}$\\,\\unit{{\\radian\\per\\second}}",
+    "delta_rad_s": lambda v: ("$\\delta=\\infty$" if math.isinf(v)
+                              else f"$\\delta={_power_of_ten(v).strip('$')}$"
+                              + "\\,\\unit{\\radian\\per\\second}"),
+    "tau_design_s": lambda v: f"$\\tau_d=\\qty{{{v * 1e3:.4g}}}{{\\milli\\second}}$",
+    "m1": lambda v: f"$m_1={v:g}$", "m3": lambda v: f"$m_3={v:g}$",
+    "rho": lambda v: f"$\\rho={v:g}$",
+    "boost": lambda v: "integrator" if math.isinf(v) else f"boost {v:g}",
+    "zero_ratio": lambda v: f"zero ratio {v:g}",
+    "safety": lambda v: f"margin safety {v:g}",
+    "bandwidth_max_rad_s": lambda v: f"$\\omega_b\\le{v:.4g}$\\,\\unit{{\\radian\\per\\second}}",
+    "order": lambda v: f"order {v:g}",
+}
+
+
+def member_params_tex(member_id: str) -> str:
+    """Human LaTeX of a member's parameters, e.g. ``ω0 = 478 rad/s, δ = 10⁶ rad/s``.
+
+    ``member_id`` is ``name[key=value,...]`` (:func:`rtverify.refute.run_refutation`); keys
+    outside :data:`PARAMETER_TEX` are shown as escaped ``key value``.
+    """
     inner = member_id[member_id.index("[") + 1:-1] if "[" in member_id else ""
-    return _esc(inner.replace(",", ", "))
+    parts = []
+    for item in filter(None, inner.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            x = float(v)
+        except ValueError:
+            parts.append(latex_escape(f"{k.replace('_', ' ')} {v}"))
+            continue
+        f = PARAMETER_TEX.get(k)
+        parts.append(f(x) if f else latex_escape(f"{k.replace('_', ' ')} {v}"))
+    order = ["\\omega_0", "\\delta", "\\tau_d", "m_1", "m_3", "\\rho"]
+
+    def rank(t):
+        return next((i for i, o in enumerate(order) if o in t), len(order))
+
+    return ", ".join(sorted(parts, key=rank))
 
 
 def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary: dict) -> str:
@@ -99,12 +158,14 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
     cols = [Column("rank", "", kind="int"),
             Column("candidate", "design", formatter=_label),
             Column("member_id", "parameters",
-                   formatter=lambda m: f"{{\\footnotesize {_member_params_tex(m)}}}"),
+                   formatter=lambda m: f"{{\\footnotesize {member_params_tex(m)}}}"),
             Column("order", "order", kind="int"),
-            Column("worst_rms_force_N", "RMS force", unit=r"\newton", digits=3),
-            Column("worst_rms_position_m", "RMS pos.", unit=r"\micro\metre", scale=1e6, digits=4),
-            Column("tau_max_s", r"$\tau_{\max}$", unit=r"\milli\second", scale=1e3, digits=3),
-            Column("bandwidth_rad_s", r"$\omega_b$", unit=r"\radian\per\second", digits=4)]
+            Column("worst_rms_force_N", "RMS force", unit=r"\newton", decimals=3),
+            Column("worst_rms_position_m", "RMS pos.", unit=r"\micro\metre", scale=1e6,
+                   decimals=2),
+            Column("tau_max_s", r"$\tau_{\max}$", unit=r"\milli\second", scale=1e3,
+                   decimals=2),
+            Column("bandwidth_rad_s", r"$\omega_b$", unit=r"\radian\per\second", decimals=0)]
     cap = summary["criterion"].get("bandwidth_cap_rad_s")
     lo, hi = summary["criterion"]["tau_interval_s"]
     groups = [(r"\emph{certified criterion}", ranking)]
@@ -119,15 +180,32 @@ def latex_ranking_table(ranking: pd.DataFrame, ranking_bw: pd.DataFrame, summary
                "per candidate, ranked by the worst-case RMS normal force error over the grid. "
                "Order per axis; $\\omega_b$ the bandwidth of $K/(s^2+K)$.")
     return latex_table(None, cols, caption=caption, label="tab:refute", size="small",
-                       colspec="rllrrrrr", groups=groups, fit_width=True,
-                       empty="no design qualified")
+                       groups=groups, fit_width=True, empty="no design qualified")
 
 
-def latex_section(summary: dict, table: str = "") -> str:
+def provenance_tex(prov: dict | None) -> str:
+    """One LaTeX sentence from a provenance record (command, commit, dirty flag, date)."""
+    if not prov:
+        return "no provenance recorded"
+    commit = prov.get("commit")
+    code = ("code outside a git checkout" if not commit else
+            f"code at commit \texttt{{{commit[:12]}}}"
+            + (" with uncommitted changes" if prov.get("dirty") else
+               " (clean)" if prov.get("dirty") is False else ""))
+    pk = prov.get("packages", {})
+    vers = ", ".join(f"{latex_escape(k)} {latex_escape(v)}" for k, v in pk.items())
+    return (f"\texttt{{{latex_escape(prov.get('command', '?'))}}}, "
+            f"{code}, {latex_escape(prov.get('date_utc', '?'))}"
+            + (f"; Python {latex_escape(prov.get('python', '?'))}, {vers}" if vers else ""))
+
+
+def latex_section(summary: dict, table: str = "", source: str | None = None) -> str:
     """The verdict section (``\\input``-able), written from the computed numbers.
 
     ``table`` (the ranking table) is included inline, so the section is self-contained; the
-    figure is included when ``refute_tau_max.pdf`` is on the TeX path.
+    figure is included when ``refute_tau_max.pdf`` is on the TeX path. ``source`` (LaTeX)
+    says where the results come from (default: computed by the run in the summary's
+    provenance); the provenance of that run follows it.
     """
     v, vb = summary["verdict"], summary["verdict_bandwidth"]
     rk = summary["ranking"]
@@ -137,8 +215,12 @@ def latex_section(summary: dict, table: str = "") -> str:
         return _label(d["candidate"]) if d and "candidate" in d else "--"
 
     base = v.get("baseline")
+    prov = summary.get("provenance")
+    src = source or "computed by \\texttt{rtverify refute}"
     lines = ["% generated by rtverify.pipeline.refute -- do not edit",
-             "\\section{Refutation attempt}", "\\label{sec:refute}", "",
+             "\\section{Refutation attempt}", "\\label{sec:refute}",
+             f"\\par\\noindent{{\\small\\emph{{Source:}} {src}; that run: "
+             f"{provenance_tex(prov)}.}}\\par\\medskip", "",
              "The paper concludes that $H_2$/$H_\\infty$ force controllers give no advantage "
              "over PD and invites refutation. We made the attempt under a criterion fixed in "
              "advance: a design qualifies only if it is certified stable for every "
@@ -161,13 +243,13 @@ def latex_section(summary: dict, table: str = "") -> str:
         lines.append("No PD of the paper's family qualified, so no comparison is possible.")
     else:
         lines.append(f"\\paragraph{{Verdict.}} The best certified paper PD "
-                     f"(\\texttt{{{_esc(base['member_id'])}}}) has a worst-case RMS force error "
+                     f"({member_params_tex(base['member_id'])}) has a worst-case RMS force error "
                      f"of {_num(base['worst_rms_force_N'])}\\,N.")
         h = v.get("best_hinf_h2")
         if h:
             if v["refuted"]:
                 lines.append(f"The conclusion is \\textbf{{refuted}}: the best $H_\\infty$/$H_2$ "
-                             f"design, {who(h)} (\\texttt{{{_esc(h['member_id'])}}}), reaches "
+                             f"design, {who(h)} ({member_params_tex(h['member_id'])}), reaches "
                              f"{_num(h['worst_rms_force_N'])}\\,N, a factor "
                              f"{_num(h['factor'])} lower.")
             else:
@@ -177,7 +259,7 @@ def latex_section(summary: dict, table: str = "") -> str:
         else:
             hf = summary.get("hinf_h2", {})
             lines.append(f"None of the {hf.get('n', 0)} $H_\\infty$/$H_2$ designs qualified "
-                         f"({_esc(hf.get('reasons', ''))}), so the conclusion is \\textbf{{not "
+                         f"({latex_escape(hf.get('reasons', ''))}), so the conclusion is \\textbf{{not "
                          "refuted} for $H_\\infty$/$H_2$ as posed. In simulation "
                          f"{hf.get('n_sim_stable', 0)} of them are stable on the grid, the best "
                          f"with {_num(hf.get('best_sim_rms_force_N'))}\\,N, but they carry "
@@ -226,48 +308,79 @@ def latex_section(summary: dict, table: str = "") -> str:
                   "that contain the lag) decouple them. The criterion contains no sensor noise, "
                   "sampling or actuator limit, which favours high-gain designs; the "
                   "equal-bandwidth ranking removes that advantage."]
-    lines += ["", "\\IfFileExists{refute_tau_max.pdf}{%", "\\begin{figure}[htbp]", "\\centering",
-              "\\includegraphics[width=0.8\\linewidth]{refute_tau_max}",
-              "\\caption{Worst-case RMS force error over the $\\tau_m$ grid against the "
-              "certified lag margin $\\tau_{\\max}$, one point per design (filled: qualified). "
-              "Dashed: $\\tau_{\\max}=1/200$\\,s.}", "\\label{fig:refute}", "\\end{figure}}{}",
-              ""]
     if table:
-        lines.append(table)
+        lines += ["", table.replace("\\begin{table}[htbp]", "\\begin{table}[H]", 1)]
+    lines += ["", "\\IfFileExists{refute_tau_max.pdf}{%", "\\begin{figure}[htbp]", "\\centering",
+              "\\includegraphics{refute_tau_max}",
+              "\\caption{Worst-case RMS normal force error over the $\\tau_m$ grid "
+              f"({', '.join(f'1/{round(1 / t):d}' for t in c['tau_grid_s'])}\\,s, "
+              "$\\theta_2=\\qty{10}{\\kilo\\gram\\metre}$) against the certified lag margin "
+              "$\\tau_{\\max}$, one point per design: filled = qualified, open = not qualified, "
+              "star = the candidate's best qualified design (Table~\\ref{tab:refute}). Dashed: "
+              f"$\\tau_{{\\max}}=\\qty{{{c['tau_interval_s'][1] * 1e3:g}}}{{\\milli\\second}}$, "
+              "the largest drive lag of the criterion.}", "\\label{fig:refute}",
+              "\\end{figure}}{}", ""]
     return "\n".join(lines)
 
 
 def _figure(out: Path, members_df, ranking, summary) -> str:
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    cands = sorted(members_df["candidate"].unique())
-    cmap = plt.get_cmap("tab10")
-    best_ids = set(ranking["member_id"])
-    for i, cand in enumerate(cands):
-        g = members_df[(members_df["candidate"] == cand)
-                       & np.isfinite(members_df["worst_rms_force_N"].astype(float))]
-        if g.empty:
-            continue
-        q = g[g["qualified"]]
-        nq = g[~g["qualified"]]
-        col = cmap(i % 10)
-        ax.scatter(q["tau_max_s"] * 1e3, q["worst_rms_force_N"], color=col, s=22,
-                   label=cand.replace("_", " "))
-        ax.scatter(nq["tau_max_s"].clip(lower=1e-4) * 1e3, nq["worst_rms_force_N"],
-                   facecolors="none", edgecolors=[col], s=22)
-        b = g[g["member_id"].isin(best_ids)]
-        ax.scatter(b["tau_max_s"] * 1e3, b["worst_rms_force_N"], color=col, s=90, marker="*",
-                   edgecolors="k", linewidths=0.5)
-    ax.axvline(summary["criterion"]["tau_interval_s"][1] * 1e3, color="k", ls="--", lw=0.8)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"certified lag margin $\tau_{\max}$ [ms]")
-    ax.set_ylabel("worst-case RMS force error [N]")
-    ax.legend(fontsize=7, loc="best")
-    ax.grid(True, which="both", lw=0.3)
-    fig.tight_layout()
-    for ext in ("png", "pdf"):
-        fig.savefig(out / f"refute_tau_max.{ext}", dpi=150)
-    plt.close(fig)
+    from rtverify.report._figures import FULL_WIDTH_IN, RC, _plain_log_ticks, save_figure
+
+    with plt.rc_context(RC):
+        fig, ax = plt.subplots(figsize=(FULL_WIDTH_IN, 3.6), layout="constrained")
+        cands = list(dict.fromkeys(members_df["candidate"]))
+        cmap = plt.get_cmap("tab10")
+        best_ids = set(ranking["member_id"]) if len(ranking) else set()
+        for i, cand in enumerate(cands):
+            g = members_df[(members_df["candidate"] == cand)
+                           & np.isfinite(members_df["worst_rms_force_N"].astype(float))]
+            if g.empty:
+                continue
+            qual = g["qualified"].astype(str).str.lower().isin(["true", "1"])
+            q, nq = g[qual], g[~qual]
+            col = cmap(i % 10)
+            ax.scatter(q["tau_max_s"] * 1e3, q["worst_rms_force_N"], color=col, s=16,
+                       label=_plain_label(cand))
+            ax.scatter(nq["tau_max_s"].clip(lower=1e-4) * 1e3, nq["worst_rms_force_N"],
+                       facecolors="none", edgecolors=[col], s=16, linewidths=0.7)
+            b = g[g["member_id"].isin(best_ids)]
+            ax.scatter(b["tau_max_s"] * 1e3, b["worst_rms_force_N"], color=col, s=80,
+                       marker="*", edgecolors="k", linewidths=0.5, zorder=3)
+        ax.axvline(summary["criterion"]["tau_interval_s"][1] * 1e3, color="k", ls="--", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):   # plain labels, minor ticks unlabelled
+            _plain_log_ticks(axis)
+        ax.set_xlabel(r"certified lag margin $\tau_{\max}$ [ms]")
+        ax.set_ylabel("worst-case RMS force error [N]")
+        ax.grid(True, which="major", lw=0.4, alpha=0.5)
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", ncol=1)
+    save_figure(fig, out / "refute_tau_max")
     return "refute_tau_max.png"
+
+
+def load_refutation(out_dir) -> Refutation:
+    """The refutation results written by :func:`write_refutation`, read back.
+
+    Reads ``refute_summary.json``, ``refute_members.csv``, ``refute_ranking.csv`` and
+    ``refute_ranking_bandwidth.csv`` (``refute_simulations.csv`` when present), so the
+    section, table and figure can be re-rendered without recomputing.
+
+    Parameters
+    ----------
+    out_dir : path-like
+
+    Returns
+    -------
+    rtverify.refute.Refutation
+    """
+    out = Path(out_dir)
+    summary = json.loads((out / "refute_summary.json").read_text("utf-8"))
+    frames = {}
+    for name in ("members", "ranking", "ranking_bandwidth", "simulations"):
+        f = out / f"refute_{name}.csv"
+        frames[name] = pd.read_csv(f) if f.is_file() else pd.DataFrame()
+    return Refutation(frames["members"], frames["ranking"], frames["ranking_bandwidth"],
+                      frames["simulations"], summary)

@@ -38,7 +38,7 @@ __all__ = [
     "atomic_write_text",
     "default_controller_factory", "evaluate_chunk", "Chunk", "ControllerUnavailable",
     "design_available",
-    "check_claims", "CLAIMS", "run_study", "certified_margins",
+    "check_claims", "CLAIMS", "run_study", "certified_margins", "stability_limits",
     "time_response", "TimeResponse",
 ]
 
@@ -47,7 +47,7 @@ def __getattr__(name):
     if name in ("check_claims", "CLAIMS"):
         from rtverify.study import _claims
         return getattr(_claims, name)
-    if name in ("run_study", "certified_margins"):
+    if name in ("run_study", "certified_margins", "stability_limits"):
         from rtverify.study import _study
         return getattr(_study, name)
     if name in ("time_response", "TimeResponse"):

@@ -12,19 +12,21 @@ import math
 import numpy as np
 import pandas as pd
 
-from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES, Status
+from rtverify.status import BOUNDED_STATUSES, SIMULATION_STATUSES
 
 __all__ = ["check_claims", "CLAIMS"]
 
 #: Claim ids and the paper's wording.
 CLAIMS = {
     "magnitudes": "Errors of several µm and several N at ω0 = 400 rad/s (H∞, τ_m = 1/400 s; "
-                  "§6.1, Figs. 6-7)",
-    "ranking": "PD ≈ H∞, both better than H2 (§6.2)",
-    "limit800": "No controller stabilises for ω0 > 800 rad/s at τ_m = 1/400 s (§6.1)",
-    "monotone_tau": "RMS errors grow monotonically with τ_m (H∞, ω0 = 400 rad/s; Figs. 11-12)",
-    "dimensions": "Controller dimensions 2, 6, 8 for PD, H∞, H2 (§4)",
-    "theta2": "Sensitivity to θ2 (Table 1: 10 kg m; formula (3): 5 kg m) -- no claim in the paper",
+                  "paper §6.1, Figs. 6-7)",
+    "ranking": "PD ≈ H∞, both better than H2 (paper §6.2)",
+    "limit800": "No controller stabilises for ω0 > 800 rad/s at τ_m = 1/400 s (paper §6.1)",
+    "monotone_tau": "RMS errors grow monotonically with τ_m (H∞, ω0 = 400 rad/s; paper "
+                    "Figs. 11-12)",
+    "dimensions": "Controller dimensions 2, 6, 8 for PD, H∞, H2 (paper §4)",
+    "theta2": "Sensitivity to θ2 (paper Table 1: 10 kg m; its formula (3): 5 kg m) -- no claim "
+              "in the paper",
 }
 
 _SEVERAL = (1.0, 10.0)   # "several" = between 1 and 10 units
@@ -44,11 +46,30 @@ def _row(cid, evidence, verdict):
 
 
 def _fmt_um(x):
-    return "unstable" if not np.isfinite(x) else f"{x * 1e6:.3g} µm"
+    return "no value" if not np.isfinite(x) else f"{x * 1e6:.3g} µm"
 
 
 def _fmt_N(x):
-    return "unstable" if not np.isfinite(x) else f"{x:.3g} N"
+    return "no value" if not np.isfinite(x) else f"{x:.3g} N"
+
+
+_STATUS_WORDS = {"contact_lost": "lost contact", "growing": "growing",
+                 "diverged": "diverged", "unavailable": "not computed",
+                 "design_failed": "design failed"}
+
+
+def _status_of(r) -> str:
+    """A row's status, with a bounded run that lost contact reported as ``contact_lost``."""
+    st = str(r["status"])
+    if st == "stable" and bool(r.get("contact_lost", False)):
+        return "contact_lost"
+    return st
+
+
+def _flag(r) -> str:
+    """`` (lost contact)`` etc. for a non-stable row, empty for a stable one."""
+    st = _status_of(r)
+    return "" if st == "stable" else f" ({_STATUS_WORDS.get(st, st)})"
 
 
 def _magnitudes(om, labels):
@@ -61,9 +82,11 @@ def _magnitudes(om, labels):
         ok = (r["status"] == "stable" and _SEVERAL[0] <= p * 1e6 < _SEVERAL[1]
               and _SEVERAL[0] <= f < _SEVERAL[1])
         in_range[r["variant"]] = (ok, p, f)
-        ev.append(f"{labels.get(r['variant'], r['variant'])}: {_fmt_um(p)}, {_fmt_N(f)}")
+        ev.append(f"{labels.get(r['variant'], r['variant'])}: {_fmt_um(p)}, {_fmt_N(f)}"
+                  + _flag(r))
     text = ("RMS (1-2 s) tangential position / normal force error: " + "; ".join(ev)
-            + f". 'Several' taken as [{_SEVERAL[0]:g}, {_SEVERAL[1]:g}) µm and N.")
+            + f". “Several” taken as [{_SEVERAL[0]:g}, {_SEVERAL[1]:g}) µm and N; a run that "
+            "lost contact or diverged does not count.")
     hinf = [v for v in in_range if v.startswith("hinf") or v == "hinf"]
     main = hinf[0] if hinf else None
     if main is None:
@@ -87,7 +110,7 @@ def _magnitudes(om, labels):
 
 
 def _ranking(om, labels):
-    d = om[om["status"] == "stable"]
+    d = om[_works(om)]          # contact lost, growing or diverged: not a stable run
     need = {k: _variants(d, k) for k in ("pd", "hinf", "h2")}
     if not all(need.values()):
         missing = [k for k, v in need.items() if not v]
@@ -111,8 +134,9 @@ def _ranking(om, labels):
     n = len(piv)
     text = (f"Over the {n} ω0 values (τ_m = 1/400 s) where {labels.get(pv, pv)}, "
             f"{labels.get(hv, hv)} and {labels.get(h2v, h2v)} are all stable: " + "; ".join(ev)
-            + f". '≈' taken as a ratio in [{_APPROX[0]:.2f}, {_APPROX[1]:.2f}]; "
-            "'better than H2' as H2 having the largest RMS force error at >= 75% of ω0.")
+            + f". “≈” taken as a ratio in [{_APPROX[0]:.2f}, {_APPROX[1]:.2f}]; "
+            "“better than H2” as H2 having the largest RMS force error at ≥ 75 % of ω0. "
+            "Only stable runs count: runs that lost contact, grew or diverged are left out.")
     if approx and h2_worse:
         verdict = "reproduced"
     elif approx:
@@ -158,7 +182,7 @@ def _limit(om, labels, cert):
                 s += f"; analytic (certified, linearised) limit {a:.4g} rad/s"
         lim[v] = (a, last_ok, first_fail)
         ev.append(s)
-    text = ("; ".join(ev) + ". 'Fails' = diverged or lost contact (bounded limit cycle with RMS "
+    text = ("; ".join(ev) + ". “Fails” = diverged or lost contact (bounded limit cycle with RMS "
             "force errors of 10²–10³ N). The paper's grid is read as 100 rad/s steps, so its "
             "claim means a limit in [800, 900) rad/s.")
     main = {k: _variants(d, k) for k in ("pd", "hinf", "h2")}
@@ -203,16 +227,23 @@ def _monotone(tau, labels):
         g = g.sort_values("tau_m_s")
         ok = True
         parts = []
-        for m, name in (("rms_position_m", "position"), ("rms_force_N", "force")):
-            y = g[m].to_numpy(float)
+        for m, name, scale, unit in (("rms_position_m", "position", 1e6, " µm"),
+                                     ("rms_force_N", "force", 1.0, " N")):
+            y = g[m].to_numpy(float) * scale
             y = np.where(g["status"].isin([s.value for s in BOUNDED_STATUSES]), y, np.inf)  # diverged = unbounded
             dif = np.diff(y)
             inc = bool(np.all((dif > 0) | (np.isinf(y[1:]) & np.isinf(y[:-1]))))
             ok &= inc
             fin = y[np.isfinite(y)]
             parts.append(f"{name} {'increasing' if inc else 'NOT monotone'}"
-                         + (f" ({fin[0]:.3g} → {fin[-1]:.3g})" if len(fin) else ""))
+                         + (f" ({fin[0]:.3g} → {fin[-1]:.3g}{unit})" if len(fin) else ""))
         mono[v] = ok
+        bad = [(t, _status_of(r)) for t, (_, r) in zip(g["tau_m_s"], g.iterrows())
+               if _status_of(r) != "stable"]
+        if bad:
+            parts.append("; ".join(f"{_STATUS_WORDS.get(st, st)} at τ_m = "
+                                   + ", ".join(f"{t * 1e3:.3g}" for t, s2 in bad if s2 == st)
+                                   + " ms" for st in dict.fromkeys(s2 for _, s2 in bad)))
         ev.append(f"{labels.get(v, v)}: " + ", ".join(parts))
     taus = sorted(d["tau_m_s"].unique())
     text = (f"τ_m from {taus[0] * 1e3:.3g} to {taus[-1] * 1e3:.3g} ms ({len(taus)} values; "
@@ -252,7 +283,7 @@ def _dimensions(designs):
 
 
 def _theta2(th, labels):
-    d = th[th["status"] == "stable"]
+    d = th[_works(th)] if len(th) else th
     if d.empty or d["theta2_kg_m"].nunique() < 2:
         return _row("theta2", "no θ2 sweep", "not checked")
     ev = []
@@ -262,9 +293,11 @@ def _theta2(th, labels):
             rp = g.loc[5.0, "rms_position_m"] / g.loc[10.0, "rms_position_m"] - 1
             rf = g.loc[5.0, "rms_force_N"] / g.loc[10.0, "rms_force_N"] - 1
             ev.append(f"{labels.get(v, v)} at {w:g} rad/s: position {rp:+.1%}, force {rf:+.1%}")
-    unst = th[th["status"] == Status.DIVERGED.value]
-    if len(unst):
-        ev.append(f"{len(unst)} scenario(s) diverged")
+    for _, r in th.iterrows():
+        if _status_of(r) != "stable":
+            ev.append(f"{labels.get(r['variant'], r['variant'])} at {r['omega0_rad_s']:g} rad/s, "
+                      f"θ2 = {r['theta2_kg_m']:g}: {_STATUS_WORDS.get(_status_of(r), r['status'])}"
+                      " (not compared)")
     return _row("theta2", "RMS change for θ2 = 5 relative to θ2 = 10: " + "; ".join(ev),
                 "sensitivity (informational)")
 

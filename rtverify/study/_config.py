@@ -16,7 +16,9 @@ Schema (every key optional unless marked; units in the names)::
                              delta_rad_s = AXIS            (overrides PD controllers' option)
                              m1 = AXIS, m3 = AXIS          (override H∞/H2 weight orders)
     [time_response]          controllers = [...], omega0_rad_s, tau_m_s, record_stride
-    [certify]                controllers = [...], omega0_rad_s = AXIS
+    [certify]                controllers = [...], omega0_rad_s = AXIS,
+                             limit_routes = ["analytic", "lmi", "floquet"]
+                             (ω0 limits at τ_m = 1/400 s; default ["analytic"])
 
 An AXIS is a number, a list of numbers, ``{start, stop, step}`` (stop included when on
 the grid), ``{start, stop, num}`` (linspace) or, for ``tau_m_s``, ``{reciprocal = [...]}``
@@ -45,6 +47,10 @@ __all__ = ["ConfigError", "StudyConfig", "SweepConfig", "ControllerConfig", "loa
 
 #: Directory of the shipped configurations (``experiments/configs`` of the repository).
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "experiments" / "configs"
+
+#: ω0-limit routes of the [certify] section (rtverify.certify): frozen-configuration analytic,
+#: LMI (τ_m interval and rate-bounded configuration variation), Floquet (periodic orbit).
+LIMIT_ROUTES = ("analytic", "lmi", "floquet")
 
 # Design options that a sweep axis may override, and the kinds they apply to.
 OPTION_AXES = {"delta_rad_s": ("pd",), "m1": ("hinf", "h2"), "m3": ("hinf", "h2")}
@@ -397,10 +403,16 @@ def parse_config(raw: dict, *, source: str = "<config>") -> StudyConfig:
     cert = None
     if "certify" in raw:
         t = _table(src, raw, "certify", "certify")
-        _unknown(src, t, {"controllers", "omega0_rad_s"}, "certify.")
+        _unknown(src, t, {"controllers", "omega0_rad_s", "limit_routes"}, "certify.")
+        routes = t.get("limit_routes", ["analytic"])
+        if (not isinstance(routes, list) or not routes
+                or not set(routes) <= set(LIMIT_ROUTES) or "analytic" not in routes):
+            raise ConfigError(f"{src}: certify.limit_routes must be a list of "
+                              f"{list(LIMIT_ROUTES)} containing 'analytic', got {routes!r}")
         cert = {"controllers": _str_list(src, "certify.controllers", t.get("controllers"),
                                          controllers),
-                "omega0_rad_s": _axis(src, "certify.omega0_rad_s", t.get("omega0_rad_s"))}
+                "omega0_rad_s": _axis(src, "certify.omega0_rad_s", t.get("omega0_rad_s")),
+                "limit_routes": tuple(r for r in LIMIT_ROUTES if r in routes)}
     return StudyConfig(source=src, name=study.get("name", Path(src).stem),
                        description=study.get("description", ""), simulation=sim,
                        chunk_size=chunk, controllers=controllers, sweeps=tuple(sweeps),

@@ -14,7 +14,7 @@ import pandas as pd
 from rtverify.study._config import StudyConfig, load_config
 from rtverify.study._sweep import run_sweep
 
-__all__ = ["run_study", "certified_margins"]
+__all__ = ["run_study", "certified_margins", "stability_limits"]
 
 
 def run_study(config: StudyConfig | str | os.PathLike, *, cache_dir=None, jobs: int | None = None,
@@ -146,4 +146,88 @@ def certified_margins(config: StudyConfig, *, exact_at_rad_s=(400.0,),
     if path is not None and not df["note"].astype(bool).any():
         from rtverify._io import atomic_write_text
         atomic_write_text(path, json.dumps(rows))   # repr floats: exact round trip
+    return df
+
+
+def stability_limits(config: StudyConfig, *, tau_m_s: float = 1.0 / 400.0,
+                     cache_dir: str | os.PathLike | None = None) -> pd.DataFrame:
+    """ω0 limits at one τ_m by the LMI and Floquet routes of ``config.certify["limit_routes"]``.
+
+    LMI: the largest ω0 with a parameter-dependent Lyapunov certificate over
+    τ ∈ [min(1/800, τ_m), τ_m] and the rate-bounded configuration variation
+    (:func:`rtverify.certify.omega0_limit_lmi`). Floquet: the largest ω0 whose periodic orbit
+    of the nonlinear evaluation model is locally stable
+    (:func:`rtverify.certify.omega0_limit_floquet`). The analytic limit is a column of
+    :func:`certified_margins`.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        Uses ``config.certify`` (controllers, ``limit_routes``).
+    tau_m_s : float
+        Drive time constant (s).
+    cache_dir : path-like, optional
+        Reuse / store the table under ``cache_dir/limits/<key>.json``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``variant``, ``label``, ``controller``, ``tau_m_s``, ``omega0_limit_lmi_rad_s``,
+        ``omega0_limit_floquet_rad_s`` (NaN when the route is not configured or failed),
+        ``note``; ``df.attrs["computed"]`` says whether it was computed (False: from the cache).
+    """
+    cols = ["variant", "label", "controller", "tau_m_s", "omega0_limit_lmi_rad_s",
+            "omega0_limit_floquet_rad_s", "note"]
+    routes = () if config.certify is None else config.certify.get("limit_routes", ())
+    wanted = [r for r in ("lmi", "floquet") if r in routes]
+    if config.certify is None or not wanted:
+        df = pd.DataFrame(columns=cols)
+        df.attrs["computed"] = False
+        return df
+    path = None
+    if cache_dir is not None:
+        from rtverify.study._spec import _canonical, code_salt, source_digest
+        h = hashlib.sha256(code_salt().encode())
+        h.update(source_digest(("rtverify.certify", "rtverify.study._study")).encode())
+        ctrls = {n: [config.controllers[n].kind, dict(config.controllers[n].options)]
+                 for n in config.certify["controllers"]}
+        h.update(json.dumps(_canonical({"limits": wanted, "ctrls": ctrls, "tau": tau_m_s}),
+                            sort_keys=True).encode())
+        path = Path(cache_dir) / "limits" / f"{h.hexdigest()[:32]}.json"
+        if path.is_file():
+            try:
+                df = pd.DataFrame(json.loads(path.read_text("utf-8")), columns=cols)
+                df.attrs["computed"] = False
+                return df
+            except (ValueError, TypeError):
+                pass
+    from rtverify.certify import omega0_limit_floquet, omega0_limit_lmi
+    rows = []
+    for name in config.certify["controllers"]:
+        c = config.controllers[name]
+        opts = dict(c.options)
+        delta = opts.pop("delta_rad_s", None) if c.kind == "pd" else None
+        row = {"variant": name, "label": c.label, "controller": c.kind, "tau_m_s": tau_m_s,
+               "omega0_limit_lmi_rad_s": math.nan, "omega0_limit_floquet_rad_s": math.nan,
+               "note": ""}
+        notes = []
+        if "lmi" in wanted:
+            try:
+                row["omega0_limit_lmi_rad_s"] = float(
+                    omega0_limit_lmi(c.kind, tau_m_s, delta, **opts))
+            except Exception as exc:  # record, don't abort the study
+                notes.append(f"LMI: {type(exc).__name__}: {exc}"[:120])
+        if "floquet" in wanted:
+            try:
+                row["omega0_limit_floquet_rad_s"] = float(
+                    omega0_limit_floquet(c.kind, tau_m_s, delta, **opts)[0])
+            except Exception as exc:
+                notes.append(f"Floquet: {type(exc).__name__}: {exc}"[:120])
+        row["note"] = "; ".join(notes)
+        rows.append(row)
+    df = pd.DataFrame(rows, columns=cols)
+    df.attrs["computed"] = True
+    if path is not None and not df["note"].astype(bool).any():
+        from rtverify._io import atomic_write_text
+        atomic_write_text(path, json.dumps(rows))
     return df

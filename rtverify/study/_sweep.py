@@ -107,6 +107,8 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
         One row per input spec, in input order: ``SPEC_COLUMNS`` + ``RESULT_COLUMNS`` +
         ``key``. Units are in the column names (m, N, s, rad/s, kg·m). Unstable runs have
         NaN metrics; rows whose controller is unavailable have status ``"unavailable"``.
+        ``df.attrs``: ``n_distinct`` (distinct scenarios) and ``n_computed`` (of those,
+        simulated in this call rather than read from the cache).
     """
     specs = list(specs)
     for i, s in enumerate(specs):
@@ -148,6 +150,8 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
     for c in ("stable", "contact_lost"):
         df[c] = df[c].astype(bool)
     df["controller_order"] = df["controller_order"].astype(int)
+    df.attrs["n_distinct"] = len(first)       # distinct scenarios of the specs
+    df.attrs["n_computed"] = len(todo)        # of those, simulated in this call (not cached)
     return df
 
 

@@ -1,8 +1,10 @@
-"""End to end on a tiny configuration: sweeps, figures, tables, claims and the PDF."""
+"""End to end on a tiny configuration: sweeps, figures, tables, claims and the PDF.
+
+The run itself is the session fixture ``tiny_run`` (conftest.py), shared with the test of the
+compiled report's text (test_report_pdf.py)."""
 
 import json
 import re
-import textwrap
 
 import pytest
 
@@ -11,60 +13,6 @@ from rtverify.report._paper import FIGURES, TABLES
 from rtverify.study import load_config
 from rtverify.study._claims import CLAIMS
 from rtverify.pipeline import reproduce
-
-TINY = textwrap.dedent("""
-    [study]
-    name = "tiny"
-    [simulation]
-    t_end_s = 0.08
-    t_metric_start_s = 0.03
-    dt_s = 5e-4
-    [controllers.pd]
-    kind = "pd"
-    label = "PD"
-    delta_rad_s = 1e6
-    [controllers.pd_delta1e3]
-    kind = "pd"
-    label = "PD (delta = 1e3 rad/s)"
-    delta_rad_s = 1e3
-    [[sweeps]]
-    name = "omega0"
-    controllers = ["pd", "pd_delta1e3"]
-    omega0_rad_s = [200.0, 400.0, 900.0]
-    tau_m_s = 0.0025
-    [[sweeps]]
-    name = "tau"
-    controllers = ["pd"]
-    omega0_rad_s = 400.0
-    tau_m_s = { reciprocal = [800, 400, 200] }
-    [[sweeps]]
-    name = "stability_map"
-    controllers = ["pd"]
-    omega0_rad_s = [200.0, 900.0]
-    tau_m_s = { reciprocal = [800, 200] }
-    [[sweeps]]
-    name = "theta2"
-    controllers = ["pd"]
-    omega0_rad_s = 400.0
-    theta2_kg_m = [5.0, 10.0]
-    [time_response]
-    controllers = ["pd"]
-    omega0_rad_s = 400.0
-    record_stride = 4
-    [certify]
-    controllers = ["pd"]
-    omega0_rad_s = [200.0, 400.0]
-    """)
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    d = tmp_path_factory.mktemp("repro")
-    cfg_path = d / "tiny.toml"
-    cfg_path.write_text(TINY)
-    res = reproduce(d / "out", jobs=1, config=cfg_path, progress=False, log=lambda s: None)
-    return d / "out", res
-
 
 def test_outputs_exist(tiny_run):
     out, res = tiny_run
@@ -108,3 +56,31 @@ def test_rerun_is_served_from_cache(tiny_run):
     # nothing was recomputed: a computed row is always written as a new chunk file
     assert {p.name: p.read_bytes() for p in rows.glob("*.json")} == chunks
     assert again.results.equals(first.results)
+
+
+def test_figures_embed_no_type3_fonts(tiny_run):
+    out, res = tiny_run
+    pdfs = sorted((out / "report" / "generated" / "figures").glob("*.pdf"))
+    pdfs.append(out / "report" / "refute_tau_max.pdf")
+    assert len(pdfs) >= 10
+    for f in pdfs:
+        data = f.read_bytes()
+        assert b"/Type3" not in data, f.name
+        assert b"/FontFile2" in data, f.name                 # TrueType (Type 42) embedded
+
+
+def test_sources_say_computed_or_cached_and_by_which_run(tiny_run):
+    out, first = tiny_run
+    assert first.sources["sweeps"].endswith("computed in this run")
+    assert first.provenance["command"].startswith("rtverify reproduce --out ")
+    assert set(first.provenance["packages"]) >= {"rtverify", "numpy", "scipy"}
+    again = reproduce(out, jobs=1, config=out.parent / "tiny.toml", progress=False,
+                      compile_pdf=False, log=lambda s: None)
+    date = first.provenance["date_utc"]
+    for part in ("sweeps", "time_response", "certify"):
+        assert "from the cache" in again.sources[part], part
+        assert f"written by the run of {date}" in again.sources[part], again.sources[part]
+    # the refutation is the committed result, re-rendered, and says so
+    assert "not recomputed in this run" in again.sources["refute"]
+    meta = (out / "report" / "generated" / "meta.tex").read_text("utf-8")
+    assert r"\newcommand{\gensrcsweeps}{all" in meta and "from the cache" in meta

@@ -79,3 +79,24 @@ def test_missing_controllers_not_checked():
     assert v["ranking"] == "not checked"
     assert v["monotone_tau"].startswith("not checked")
     assert v["dimensions"].startswith("not checked")
+
+
+def test_ranking_leaves_out_contact_lost_runs():
+    """H2 "stable" only where it loses contact (huge bounded errors): those runs are no
+    evidence of H2 being stable, so the ranking is decided on the other ω0 values only."""
+    r = omega_sweep(h2_factor=0.5)                 # H2 best wherever it keeps contact ...
+    for x in r:
+        if x["controller"] == "h2" and x["omega0_rad_s"] >= 800.0:
+            # ... and bounded but bouncing (contact lost) at the high ω0
+            x.update(status="contact_lost", contact_lost=True, rms_force_N=400.0,
+                     rms_position_m=1e-3)
+    c = check_claims(pd.DataFrame(r + tau_sweep()), DESIGNS, certified())
+    row = c.set_index("claim_id").loc["ranking"]
+    assert "Over the 2 ω0 values" in row["evidence"]     # 200 and 400 only
+    assert row["verdict"].startswith("partly")          # H2 is not worst where it works
+    # counted as stable, the same runs would add ω0 = 800 (850: PD and H∞ diverged)
+    for x in r:
+        if x["status"] == "contact_lost":
+            x.update(status="stable", contact_lost=False)
+    again = check_claims(pd.DataFrame(r + tau_sweep()), DESIGNS, certified())
+    assert "Over the 3 ω0 values" in again.set_index("claim_id").loc["ranking", "evidence"]
