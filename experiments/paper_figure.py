@@ -2,16 +2,17 @@
 
 ``--figure`` selects it:
 
-5           |K(jω)| of the PD, H∞ and H2 force controllers at ω0 (paper Fig. 5)
+5           Bode diagram (dB, phase; 10⁻² … 10⁸ rad/s) of the PD, H∞ and H2 force controllers
+            at ω0 (paper Fig. 5), the ε of the H∞/H2 designs marked
 6, 7, 8     the H∞ time response at ω0 = 400 rad/s, τ_m = 1/400 s: tangential position error
-            along the circle (Fig. 6), normal force error as radial lines (Fig. 7), normal
-            force error against time with PD and H2 for reference (Fig. 8)
+            against the path angle, with PD and H2 (Fig. 6), normal force error as radial
+            lines (Fig. 7), normal force error against time with PD and H2 (Fig. 8)
 9, 10       RMS position / force error against ω0 (sweep ``omega0``; both are drawn)
 11, 12      RMS position / force error against τ_m (sweep ``tau``; both are drawn)
 stability   certified τ_max(ω0) against the simulated stability grid (beyond the paper)
 
 The numbers come from the same functions as ``rtverify reproduce`` (same configuration, same
-cache), so a figure drawn here is the one in the report.
+cache), so a figure drawn here is the one in the report (print size, Type 42 fonts).
 
 Usage::
 

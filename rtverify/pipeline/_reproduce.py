@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 
 from rtverify.report._compile import PAPER_DIR, ReportBuild, compile_report
-from rtverify.report._latex import latex_escape
+from rtverify.report._latex import latex_escape, latex_tt
 from rtverify.report._paper import (design_summary, make_fig05, make_fig06_07_08, make_fig09_10,
                                     make_fig11_12, make_fig_stability, make_tables)
 from rtverify.report._refute import load_refutation, write_refutation
@@ -201,7 +201,7 @@ def _provenance_tex(R: "ReproduceResult", cfg: StudyConfig) -> str:
     p = R.provenance
     commit = p.get("commit")
     code = ("not a git checkout" if not commit else
-            f"git commit \\texttt{{{commit}}}"
+            f"git commit {latex_tt(commit)}"
             + (", \\textbf{with uncommitted changes}" if p.get("dirty") else
                ", clean" if p.get("dirty") is False else ""))
     soft = ", ".join([f"Python {latex_escape(p.get('python', '?'))}"]
@@ -212,9 +212,9 @@ def _provenance_tex(R: "ReproduceResult", cfg: StudyConfig) -> str:
              "refute": "refutation"}
     src = "; ".join(f"{name}: {latex_escape(R.sources[k])}" for k, name in parts.items()
                     if k in R.sources)
-    rows = [("command", f"\\texttt{{{latex_escape(p.get('command', '?'))}}}"),
+    rows = [("command", latex_tt(p.get("command", "?"))),
             ("code", code), ("date", latex_escape(p.get("date_utc", "?"))),
-            ("configuration", f"\\texttt{{{latex_escape(Path(cfg.source).name)}}}, "
+            ("configuration", f"{latex_tt(Path(cfg.source).name)}, "
                               f"{int(len(R.results))} scenarios"),
             ("software", soft), ("sources", src)]
     return ("\\begin{tabular}{@{}>{\\bfseries}l>{\\raggedright\\arraybackslash}"

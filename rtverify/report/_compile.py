@@ -64,7 +64,7 @@ def compile_report(tex_dir: str | os.PathLike, main: str = "main.tex", *,
         return ReportBuild("skipped", None,
                            "latexmk/pdflatex not found on PATH: install the TeX packages "
                            "(Debian: latexmk texlive-latex-base texlive-latex-recommended "
-                           "texlive-science) to compile the report")
+                           "texlive-latex-extra texlive-science lmodern) to compile the report")
     cmd = ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-file-line-error",
            main]
     env = dict(os.environ, SOURCE_DATE_EPOCH=os.environ.get("SOURCE_DATE_EPOCH", "0"))

@@ -10,7 +10,6 @@ is shown.
 from __future__ import annotations
 
 import io
-import math
 import os
 from pathlib import Path
 from typing import Mapping, Sequence

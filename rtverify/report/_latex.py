@@ -10,7 +10,7 @@ from typing import Callable, Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["Column", "latex_table", "latex_escape"]
+__all__ = ["Column", "latex_table", "latex_escape", "latex_tt"]
 
 _ESC = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
         "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}"}
@@ -60,6 +60,12 @@ FLAG_NOTES = {
          r"orbit grows from one period to the next",
     "div.": r"div.\ = the simulation diverged (no RMS value exists)",
 }
+
+
+def latex_tt(text: str) -> str:
+    """``\\texttt{...}`` of literal text (a command line, a file name): escaped, and ``--``
+    kept as two hyphens (no en-dash ligature)."""
+    return r"\texttt{" + latex_escape(text).replace("-", "-{}") + "}"
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ the paths; the experiment scripts and :func:`reproduce` both call them.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np

@@ -15,7 +15,7 @@ import pandas as pd
 from rtverify import _io
 from rtverify._io import atomic_write_text
 from rtverify.refute import BEAT_RTOL, CONVERGENCE_RTOL, Refutation, get_candidate
-from rtverify.report._latex import Column, latex_escape, latex_table
+from rtverify.report._latex import Column, latex_escape, latex_table, latex_tt
 
 __all__ = ["write_refutation", "load_refutation", "latex_ranking_table", "latex_section",
            "member_params_tex", "provenance_tex", "PARAMETER_TEX"]
@@ -189,12 +189,12 @@ def provenance_tex(prov: dict | None) -> str:
         return "no provenance recorded"
     commit = prov.get("commit")
     code = ("code outside a git checkout" if not commit else
-            f"code at commit \texttt{{{commit[:12]}}}"
+            f"code at commit {latex_tt(commit[:12])}"
             + (" with uncommitted changes" if prov.get("dirty") else
                " (clean)" if prov.get("dirty") is False else ""))
     pk = prov.get("packages", {})
     vers = ", ".join(f"{latex_escape(k)} {latex_escape(v)}" for k, v in pk.items())
-    return (f"\texttt{{{latex_escape(prov.get('command', '?'))}}}, "
+    return (f"{latex_tt(prov.get('command', '?'))}, "
             f"{code}, {latex_escape(prov.get('date_utc', '?'))}"
             + (f"; Python {latex_escape(prov.get('python', '?'))}, {vers}" if vers else ""))
 
@@ -329,7 +329,7 @@ def _figure(out: Path, members_df, ranking, summary) -> str:
     from rtverify.report._figures import FULL_WIDTH_IN, RC, _plain_log_ticks, save_figure
 
     with plt.rc_context(RC):
-        fig, ax = plt.subplots(figsize=(FULL_WIDTH_IN, 3.6), layout="constrained")
+        fig, ax = plt.subplots(figsize=(FULL_WIDTH_IN, 3.0), layout="constrained")
         cands = list(dict.fromkeys(members_df["candidate"]))
         cmap = plt.get_cmap("tab10")
         best_ids = set(ranking["member_id"]) if len(ranking) else set()

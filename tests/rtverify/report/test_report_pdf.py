@@ -71,11 +71,10 @@ def test_every_section_has_its_content(report):
 
 def test_no_replacement_glyphs_or_unresolved_references(report):
     text, _, rep_dir = report
-    for bad in ("¿", "\ufffd", "??"):
+    for bad in ("¿", "\ufffd", "??", "exttt"):     # exttt: a macro eaten by a tab
         assert bad not in text, f"{bad!r} in the PDF text"
     log = (rep_dir / "main.log").read_text("utf-8", errors="replace")
-    assert "undefined" not in log.lower() or not re.search(r"Reference `[^']*' .*undefined",
-                                                           log)
+    assert not re.search(r"Reference `[^']*' on page \d+ undefined", log)
 
 
 def test_no_issue_numbers_or_code_identifiers(report):
@@ -167,7 +166,7 @@ def test_claims_numbers_equal_the_tables_they_come_from(report):
     ev = _claims_row(text, "RMS errors grow", "Controller dimensions")
     ends = re.findall(rf"\(({NUM}) → ({NUM}) (µm|N)\)", ev)
     tau = _table_text(text, "RMS errors against the motor time constant")
-    rows = re.findall(rf"^(\d\.\d{{3}})\s+(.*)$", tau, re.M)
+    rows = re.findall(r"^(\d\.\d{3})\s+(.*)$", tau, re.M)
     first, last = rows[0][1].split(), rows[-1][1].split()
     assert ends and len(ends) == len(first)
     for k, (a, b, _) in enumerate(ends):
