@@ -95,8 +95,11 @@ def save_figure(fig, path: str | os.PathLike, *, formats: Sequence[str] = ("png"
     return out
 
 
-def _legend_below(fig, ax=None, ncol: int = 3):
+def _legend_below(fig, ax=None, ncol: int = 3, last=()):
+    """One legend below the axes; entries named in ``last`` (markers) go after the lines."""
     handles, labels = (ax or fig.axes[0]).get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: (labels[i] in last, i))
+    handles, labels = [handles[i] for i in order], [labels[i] for i in order]
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncol=ncol,
                    handlelength=1.8, columnspacing=0.9, handletextpad=0.5)
@@ -392,7 +395,7 @@ def figure_rms_against(df: pd.DataFrame, *, x: str, y: str, xlabel: str, ylabel:
         if title:
             ax.set_title(title)
         ax.grid(True, which="major", alpha=0.35)
-        _legend_below(fig, ax, ncol=2)
+        _legend_below(fig, ax, ncol=2, last=("contact lost", "growing", "diverged"))
     return fig
 
 
