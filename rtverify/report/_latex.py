@@ -30,7 +30,10 @@ _TOKEN_RE = re.compile("|".join(re.escape(t) for t in sorted(_TOKENS, key=len, r
 
 
 def _escape_chars(text: str) -> str:
-    return "".join(_ESC.get(ch) or _UNICODE.get(ch) or ch for ch in text)
+    # an ASCII "--" (a command-line option) stays two hyphens, not an en-dash ligature
+    text = text.replace("--", "-\0-")
+    return "".join(_ESC.get(ch) or _UNICODE.get(ch) or ("{}" if ch == "\0" else ch)
+                   for ch in text)
 
 
 def latex_escape(text: str) -> str:

@@ -77,6 +77,8 @@ def test_escape_unicode():
     # relations in math mode (a raw ">" prints as an inverted question mark in OT1)
     assert latex_escape("ω0 > 800, at >= 75%") == r"$\omega_0$ $>$ 800, at $\ge$ 75\%"
     assert latex_escape("H∞, W₃ = lag cover; H₂") == r"$H_\infty$, $W_3$ = lag cover; $H_2$"
+    assert latex_escape("refute --out x") == "refute -{}-out x"      # no en-dash ligature
+    assert latex_escape("1–2 s") == "1--2 s"
 
 
 @needs_latexmk
