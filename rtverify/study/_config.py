@@ -407,8 +407,8 @@ def parse_config(raw: dict, *, source: str = "<config>") -> StudyConfig:
         routes = t.get("limit_routes", ["analytic"])
         if (not isinstance(routes, list) or not routes
                 or not set(routes) <= set(LIMIT_ROUTES) or "analytic" not in routes):
-            raise ConfigError(f"{src}: certify.limit_routes must be a list of "
-                              f"{list(LIMIT_ROUTES)} containing 'analytic', got {routes!r}")
+            raise ConfigError(src, "certify.limit_routes",
+                              f"a list of {list(LIMIT_ROUTES)} containing 'analytic'", routes)
         cert = {"controllers": _str_list(src, "certify.controllers", t.get("controllers"),
                                          controllers),
                 "omega0_rad_s": _axis(src, "certify.omega0_rad_s", t.get("omega0_rad_s")),

@@ -201,7 +201,7 @@ def stability_limits(config: StudyConfig, *, tau_m_s: float = 1.0 / 400.0,
                 return df
             except (ValueError, TypeError):
                 pass
-    from rtverify.certify import omega0_limit_floquet, omega0_limit_lmi
+    from rtverify.certify import omega0_limit_analytic, omega0_limit_floquet, omega0_limit_lmi
     rows = []
     for name in config.certify["controllers"]:
         c = config.controllers[name]
@@ -211,16 +211,22 @@ def stability_limits(config: StudyConfig, *, tau_m_s: float = 1.0 / 400.0,
                "omega0_limit_lmi_rad_s": math.nan, "omega0_limit_floquet_rad_s": math.nan,
                "note": ""}
         notes = []
+        try:   # the analytic limit bounds the LMI one and brackets the Floquet one
+            an = float(omega0_limit_analytic(c.kind, tau_m_s, delta, rel_tol=1e-4, **opts))
+        except Exception:
+            an = math.nan
+        ok_an = math.isfinite(an) and an > 0
         if "lmi" in wanted:
             try:
-                row["omega0_limit_lmi_rad_s"] = float(
-                    omega0_limit_lmi(c.kind, tau_m_s, delta, **opts))
+                row["omega0_limit_lmi_rad_s"] = float(omega0_limit_lmi(
+                    c.kind, tau_m_s, delta, omega0_upper_rad_s=an if ok_an else None, **opts))
             except Exception as exc:  # record, don't abort the study
                 notes.append(f"LMI: {type(exc).__name__}: {exc}"[:120])
         if "floquet" in wanted:
             try:
-                row["omega0_limit_floquet_rad_s"] = float(
-                    omega0_limit_floquet(c.kind, tau_m_s, delta, **opts)[0])
+                row["omega0_limit_floquet_rad_s"] = float(omega0_limit_floquet(
+                    c.kind, tau_m_s, delta, bracket=(0.8 * an, 1.3 * an) if ok_an else None,
+                    **opts)[0])
             except Exception as exc:
                 notes.append(f"Floquet: {type(exc).__name__}: {exc}"[:120])
         row["note"] = "; ".join(notes)

@@ -8,11 +8,11 @@ refutation section rendered from the committed results. Skipped only when TeX is
 import re
 from pathlib import Path
 
+import pypdf          # the `test` extra
 import pytest
 
 from rtverify.report import latexmk_available
 
-pypdf = pytest.importorskip("pypdf")
 pytestmark = pytest.mark.skipif(not latexmk_available(),
                                 reason="latexmk/pdflatex not installed (CI installs them)")
 

@@ -111,3 +111,15 @@ def test_missing_required_key(tmp_path):
     with pytest.raises(ConfigError, match=r"m\.toml: key `sweeps\[0\]\.omega0_rad_s`: "
                                           r"expected a positive number.*missing"):
         load_config(p)
+
+
+def test_certify_limit_routes(tmp_path):
+    base = GOOD + '[certify]\ncontrollers = ["pd"]\nomega0_rad_s = [400.0]\n'
+    assert load_config(write(tmp_path, base)).certify["limit_routes"] == ("analytic",)
+    cfg = load_config(write(tmp_path, base + 'limit_routes = ["floquet", "analytic"]\n'))
+    assert cfg.certify["limit_routes"] == ("analytic", "floquet")
+    for bad in ('["lmi"]', '["analytic", "exact"]', '"lmi"'):
+        p = write(tmp_path, base + f"limit_routes = {bad}\n", name="broken_study.toml")
+        with pytest.raises(ConfigError) as exc:
+            load_config(p)
+        assert exc.value.key == "certify.limit_routes"
