@@ -16,22 +16,22 @@ lag_interval_certificate, interval_certificate_over_kappa, LagIntervalCertificat
     Exact proof of stability for every τ_m in [τ_a, τ_b] (no stability at τ = 0 needed).
 omega0_limit_analytic, omega0_limit_lmi, omega0_limit_floquet, omega0_limit_simulated,
 simulated_instability
-    The individual routes to the ω0 limit.
-certify_loop, LoopCertificate
+    The individual routes to the ω0 limit (``omega0_limit_lmi``: bisection over ω0 with the
+    rate-bounded Lyapunov route of ``certify_loop``, Clarabel, exact re-check).
+certify_loop, LoopCertificate, preconditioner_of
     The decided answer over tau_m x all configurations: frozen edge theorem (exact) +
-    rate-bounded Lyapunov LMI (lmi.box_parameter_stability, exact re-check).
+    rate-bounded Lyapunov LMI (lmi.box_parameter_stability, exact re-check); a certificate's
+    preconditioner speeds up the certificates of neighbouring loops (``hints``).
 frozen_box_certificate, triangle_margin_certificate
     Exact frozen certificates on the kappa continuum (edge theorem).
 load_controller_file
     Bring your own controller: a JSON file {"A","B","C","D"} (validated).
-robust_stability_lmi, LmiStability, lmi_library_crosscheck
-    Parameter-dependent Lyapunov certificate over a τ_m interval and all configurations.
 floquet_multipliers, FloquetResult, reference_orbit
     Monodromy of the periodic steady state of the nonlinear evaluation model.
 FrozenConfiguration, frozen_configuration, trajectory_configurations, kappa_range,
 kappa_rate_bound, frozen_loop_matrix, normal_axis_matrix, normal_axis_affine,
 closed_loop_rhs, ControllerBatch, held_reference_params, held_equilibrium, fd_jacobian,
-task_coordinates_transform
+task_coordinates_transform, static_response_transform
     Linear loop models from the evaluation model and the nonlinear vector field they are
     tested against.
 """
@@ -40,16 +40,17 @@ from rtverify.certify._linear import (ControllerBatch, FrozenConfiguration, clos
                                       fd_jacobian, frozen_configuration, frozen_loop_matrix,
                                       held_equilibrium, held_reference_params, kappa_range,
                                       kappa_rate_bound, normal_axis_affine, normal_axis_matrix,
-                                      task_coordinates_transform, trajectory_configurations)
+                                      static_response_transform, task_coordinates_transform,
+                                      trajectory_configurations)
 from rtverify.certify._margin import (LagIntervalCertificate, LagMargin, controller_polynomials,
                                       interval_certificate_over_kappa, lag_interval_certificate,
                                       lag_margin,
                                       loop_polynomials, margin_over_kappa,
                                       pd_lag_margin_closed_form, pd_omega0_limit_closed_form,
                                       routh_unstable_count)
-from rtverify.certify._lmi import LmiStability, lmi_library_crosscheck, robust_stability_lmi
 from rtverify.certify._edge import FrozenBoxCertificate, frozen_box_certificate, triangle_margin_certificate
-from rtverify.certify._decide import DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop
+from rtverify.certify._decide import (DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop,
+                                      preconditioner_of)
 from rtverify.certify._coerce import load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
 from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
@@ -59,7 +60,7 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD
                                    stability_limit)
 
 __all__ = [
-    "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "frozen_box_certificate",
+    "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "preconditioner_of", "frozen_box_certificate",
     "FrozenBoxCertificate", "triangle_margin_certificate", "load_controller_file",
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
@@ -69,10 +70,9 @@ __all__ = [
     "interval_certificate_over_kappa",
     "omega0_limit_analytic", "omega0_limit_lmi", "omega0_limit_floquet",
     "omega0_limit_simulated", "simulated_instability",
-    "robust_stability_lmi", "LmiStability", "lmi_library_crosscheck",
     "floquet_multipliers", "FloquetResult", "reference_orbit",
     "FrozenConfiguration", "frozen_configuration", "trajectory_configurations", "kappa_range",
     "kappa_rate_bound", "frozen_loop_matrix", "normal_axis_matrix", "normal_axis_affine",
     "closed_loop_rhs", "ControllerBatch", "held_reference_params", "held_equilibrium",
-    "fd_jacobian", "task_coordinates_transform",
+    "fd_jacobian", "task_coordinates_transform", "static_response_transform",
 ]

@@ -14,7 +14,6 @@ from rtverify._io import finite_or_none
 from rtverify._validate import check_positive
 from rtverify.certify._floquet import floquet_multipliers
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
-from rtverify.certify._lmi import robust_stability_lmi
 from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
                                       pd_omega0_limit_closed_form)
 from rtverify.controller import ForceController, as_force_controller, pd_controller
@@ -286,32 +285,55 @@ def omega0_limit_analytic(kind: str, tau_m_s: float, delta_rad_s: float | None =
 
 def omega0_limit_lmi(kind: str, tau_m_s: float, delta_rad_s: float | None = None, *,
                      params: StudyParams | None = None, tau_lo_s: float | None = None,
-                     rate_bounded: bool = True, rel_tol: float = 2e-3,
-                     omega0_upper_rad_s: float | None = None, **design_options) -> float:
-    """Largest ω0 (rad/s) with an LMI certificate over τ ∈ [τ_lo, τ_m] and every configuration.
+                     rel_tol: float = 2e-3, omega0_upper_rad_s: float | None = None,
+                     **design_options) -> float:
+    """Largest ω0 (rad/s) with a Lyapunov certificate over τ ∈ [τ_lo, τ_m] and every configuration.
 
-    τ_lo defaults to min(1/800, τ_m) (the paper's range). The certificate is the
-    parameter-dependent Lyapunov function of ``robust_stability_lmi`` (rate-bounded
-    configuration variation by default; ``rate_bounded=False``: arbitrary variation).
-    The analytic limit bounds it from above (a frozen vertex must be stable), so the
-    bisection runs on [ω_an/4, ω_an].
+    A certified ω0 is proved stable for every constant τ_m ∈ [τ_lo, τ_m] and every
+    configuration signal κ'(t) ∈ [κ_min, κ_max] with |κ̇'| ≤ ``kappa_rate_bound()``: the
+    rate-bounded Lyapunov route of ``certify_loop`` (``lmi.box_parameter_stability``, a
+    parameter-dependent P(θ, κ) = P0 + θ P1 + κ P2 on an exactly similar model, every strict
+    LMI re-checked in exact rational arithmetic).
+
+    The bisection steps solve with Clarabel only (fast). Each step is preconditioned by the
+    certificates of the steps before it (``preconditioner_of``, applied exactly); the first
+    point, if Clarabel cannot certify it unaided (the multi-time-scale H∞/H2 loops), gets
+    one full solve with the multiprecision step, whose certificate preconditions the rest.
+    A failed step means "not certified by Clarabel with these preconditioners", not
+    "unstable", so the result is a certified lower bound. τ_lo defaults to min(1/800, τ_m)
+    (the paper's range). The analytic limit ω_an (every frozen vertex stable) bounds it
+    from above; the bisection runs on [0.95 ω_an, ω_an], or on [ω_an/4, ω_an] if 0.95 ω_an
+    is not certified.
+
+    Returns
+    -------
+    float
+        ω0 limit (rad/s); NaN if even ω_an/4 is not certified.
     """
+    from rtverify.certify._decide import _lmi_route, preconditioner_of
+
     params = StudyParams() if params is None else params
     tau = check_positive("tau_m_s", tau_m_s)
     k0, k1, rate = _kappa(params)
     lo_tau = min(1.0 / 800.0, tau) if tau_lo_s is None else float(tau_lo_s)
     hi = omega0_upper_rad_s or omega0_limit_analytic(kind, tau, delta_rad_s, params=params,
                                                      rel_tol=1e-4, **design_options)
+    Ke = params.environment.stiffness_N_per_m
+    hints: list = []
 
-    def ok(w):
+    def ok(w, use_sdpa=False):
         ctrl = make_controller(kind, w, delta_rad_s, **design_options)
-        r = robust_stability_lmi(ctrl, (lo_tau, tau), (k0, k1),
-                                 kappa_rate_1_s3=rate if rate_bounded else None,
-                                 stiffness_N_per_m=params.environment.stiffness_N_per_m)
-        return r.certified
+        r, cert = _lmi_route(ctrl, (lo_tau, tau), (k0, k1), rate, Ke, use_sdpa,
+                             hints[-2:][::-1])
+        H = preconditioner_of(cert)
+        if H is not None:
+            hints.append(H)
+        return r["status"] == "certified"
 
-    lo = hi / 4.0
-    if not ok(lo):
+    for lo in (0.95 * hi, hi / 4.0):
+        if ok(lo) or ok(lo, use_sdpa=True):
+            break
+    else:
         return math.nan
     if ok(hi):
         return hi

@@ -23,6 +23,7 @@ is reported inside the route, and the decision says what was and was not proved.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -31,15 +32,19 @@ import numpy as np
 import scipy.linalg as sla
 
 from rtverify.certify._edge import frozen_box_certificate
-from rtverify.certify._linear import kappa_range, kappa_rate_bound, normal_axis_affine
-from rtverify.certify._lmi import static_response_transform
+from rtverify.certify._linear import (kappa_range, kappa_rate_bound, normal_axis_affine,
+                                      static_response_transform)
 from rtverify.certify._margin import margin_over_kappa
 from rtverify._io import to_jsonable
 from rtverify.controller import as_force_controller
 
-__all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S"]
+__all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S", "preconditioner_of"]
 
 DEFAULT_TAU_RANGE_S = (1.0 / 800.0, 1.0 / 200.0)
+
+#: SDPA-GMP options of the multiprecision step (merged into lmi's defaults): one thread —
+#: the study runs one certificate per core, and more threads than cores only slow it down.
+_SDPA_OPTIONS = {"numThreads": 1}
 
 
 @dataclass(frozen=True)
@@ -63,6 +68,10 @@ class LoopCertificate:
         For ``unstable``: ``tau_m_s``, ``kappa_1_s2``, ``rhp_roots`` (exact Routh count).
     reason : str
     wall_s : float
+    preconditioner : ndarray or None
+        For a certificate from the Lyapunov route: a similarity in which its Lyapunov
+        function is ≈ yᵀy (``preconditioner_of``), to pass as a ``hints`` entry when
+        certifying a neighbouring loop. Not part of ``as_dict``.
     """
 
     status: str
@@ -75,6 +84,7 @@ class LoopCertificate:
     witness: dict | None = None
     reason: str = ""
     wall_s: float = 0.0
+    preconditioner: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def certified(self) -> bool:
@@ -96,8 +106,8 @@ def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
 
     A00, A1 come from ``normal_axis_affine`` at κ = 0 (the float data of the realisation
     that is simulated), A2 = ∂A/∂κ = −e₃e₂ᵀ exactly. M = D⁻¹ T_z: the change of controller
-    state z' = z − z_ss(e) that removes the static response (``_lmi.static_response_transform``) and a
-    power-of-two balancing D of the centre vertex. The Lyapunov route applies M exactly.
+    state z' = z − z_ss(e) that removes the static response (``static_response_transform``)
+    and a power-of-two balancing D of the centre vertex. The Lyapunov route applies M exactly.
     """
     A00, A1 = normal_axis_affine(controller, 0.0, stiffness_N_per_m=Ke)
     A2 = np.zeros_like(A00)
@@ -111,17 +121,71 @@ def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
     return A00, A1, A2, np.diag(1.0 / d) @ Tz
 
 
-def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
+def preconditioner_of(cert) -> np.ndarray | None:
+    """A float similarity in which an exactly verified Lyapunov certificate has P ≈ I.
+
+    For a certificate of ``lmi.box_parameter_stability_refined`` with transform M and
+    normalised P(θ̂, κ̂), returns R M (R = Λ^½ Vᵀ from the eigendecomposition of the centre
+    value P(½, ½)), rounded to floats: in y = R M x that Lyapunov function is ≈ yᵀy. Used as
+    a ``hint`` for a neighbouring loop (another ω0, another design parameter), where it is
+    only a preconditioner: any invertible matrix is admissible, because the route applies
+    it in exact arithmetic and re-checks the result exactly. None if not certified.
+    """
+    if cert is None or cert.status != "certified":
+        return None
+    V = cert.variables
+    Pm = (np.asarray(V["P0"], dtype=float) + 0.5 * np.asarray(V["P1"], dtype=float)
+          + 0.5 * np.asarray(V["P2"], dtype=float))
+    w, Q = np.linalg.eigh(0.5 * (Pm + Pm.T))
+    if not w[0] > 0:
+        return None
+    H = (np.sqrt(w)[:, None] * Q.T) @ np.asarray(cert.info["transform"], dtype=float)
+    return H if np.all(np.isfinite(H)) else None
+
+
+def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
+                          hints=()):
+    """The rate-bounded Lyapunov certificate (``lmi.Certificate``, exactly verified or not).
+
+    ``lmi.box_parameter_stability_refined`` on the model of ``_lyapunov_data``. Each matrix
+    of ``hints`` (a preconditioner from a neighbouring loop, ``preconditioner_of``; shape
+    must match) is tried first as the similarity, Clarabel only; then the default similarity
+    with the full route (with ``use_sdpa=False`` only its Clarabel step). Whatever route
+    certifies, the certificate counts only after ``Certificate.verify(exact=True)``.
+    """
     from lmi import box_parameter_stability_refined
 
     # θ = 1/τ_m, rounded outwards so that the certified interval contains the asked one
     th = (float(np.nextafter(1.0 / tau_range[1], 0.0)), float(np.nextafter(1.0 / tau_range[0],
                                                                              np.inf)))
-    t0 = time.perf_counter()
     A00, A1, A2, M = _lyapunov_data(controller, kappa_interval, 0.5 * (th[0] + th[1]), Ke)
+    tried = []
+    for H in hints:
+        H = np.asarray(H, dtype=float)
+        if H.shape != M.shape or not np.all(np.isfinite(H)):
+            continue
+        try:
+            c = box_parameter_stability_refined(A00, A1, A2, th, kappa_interval,
+                                                kappa_rate=rate, transform=H, sdpa_options={})
+        except ValueError:                   # a singular hint: skip it
+            continue
+        tried += [dict(a, step="hint+" + a["step"]) for a in c.info.get("attempts", [])]
+        if c.status == "certified":
+            return dataclasses.replace(c, info=dict(c.info, route="hint+clarabel",
+                                                    attempts=tried))
     cert = box_parameter_stability_refined(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
                                            transform=M,
-                                           sdpa_options=None if use_sdpa else {})
+                                           sdpa_options=_SDPA_OPTIONS if use_sdpa else {})
+    if tried:
+        cert = dataclasses.replace(cert, info=dict(cert.info, attempts=tried + list(
+            cert.info.get("attempts", []))))
+    return cert
+
+
+def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=()):
+    t0 = time.perf_counter()
+    cert = _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
+                                 hints)
     attempts = [{k: v for k, v in a.items()} for a in cert.info.get("attempts", [])]
     out = {"status": "certified" if cert.status == "certified" else "not_certified",
            "route": cert.info.get("route"), "attempts": attempts,
@@ -133,13 +197,14 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
     else:
         slacks = [a["slack"] for a in attempts if a.get("slack") is not None]
         out["best_slack"] = max(slacks) if slacks else None
-    return out
+    return out, cert
 
 
 def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RANGE_S, *,
                  kappa_interval_1_s2: tuple[float, float] | None = None,
                  kappa_rate_1_s3: float | None = None, stiffness_N_per_m: float = 1.0e6,
-                 use_sdpa: bool = True, lyapunov: bool = True) -> LoopCertificate:
+                 use_sdpa: bool = True, lyapunov: bool = True,
+                 hints=()) -> LoopCertificate:
     """Decide robust stability of a force controller's loop over τ_m and all configurations.
 
     Parameters
@@ -159,6 +224,11 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     lyapunov : bool
         Run the rate-bounded Lyapunov route (False: frozen route only; the answer is then
         at best ``not_certified``, since time variation is not covered).
+    hints : sequence of ndarray
+        Preconditioners from neighbouring loops (``LoopCertificate.preconditioner``), tried
+        first with Clarabel before the full route; they change the cost, never what a
+        ``certified`` answer proves (each is applied exactly and the result re-checked
+        exactly).
 
     Returns
     -------
@@ -196,12 +266,13 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                                                           else frozen.reason)
                                + "; rate-bounded Lyapunov route not run",
                                wall_s=time.perf_counter() - t0, **common)
-    lmi_r = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa)
+    lmi_r, cert = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa,
+                             hints)
     routes["lmi_rate"] = lmi_r
     if lmi_r["status"] == "certified":
         # the rate-bounded certificate covers constant κ too, so it alone proves stability
         return LoopCertificate("certified", routes=routes, wall_s=time.perf_counter() - t0,
-                               **common)
+                               preconditioner=preconditioner_of(cert), **common)
     if frozen.certified:
         bs = lmi_r.get("best_slack")
         reason = ("frozen-stable on the whole (tau_m, kappa) box (exact edge theorem); the "

@@ -57,6 +57,7 @@ __all__ = [
     "frozen_loop_matrix", "normal_axis_matrix", "normal_axis_affine",
     "closed_loop_rhs", "ControllerBatch", "held_reference_params", "held_equilibrium",
     "fd_jacobian", "task_coordinates_transform", "kappa_range", "kappa_rate_bound",
+    "static_response_transform",
 ]
 
 
@@ -238,6 +239,37 @@ def normal_axis_affine(controller: ForceController, kappa_1_s2: float, *,
     A0[3:, 3:] = c.A
     A0[3:, 0] = c.B * Ke
     return A0, A1
+
+
+def static_response_transform(controller: ForceController,
+                              stiffness_N_per_m: float = 1.0e6) -> np.ndarray | None:
+    """Similarity T of ``normal_axis_affine``'s states that removes the controller's static response.
+
+    The new controller state z' = z − z_ss = z + A_K⁻¹ B_K K_e x_n (T[3:, 0] = A_K⁻¹ B_K K_e,
+    identity elsewhere; z_ss the static response of the controller state to the force error
+    that x_n causes) carries only the dynamic part of the response, which removes the
+    cancellation between a large feedthrough D_K e and C_K z of a tame differentiator
+    (δ = 10⁶ rad/s would otherwise put 10¹² next to 1 in the Lyapunov LMIs). Stability and
+    any Lyapunov certificate are unaffected (T A T⁻¹ is similar to A).
+
+    Parameters
+    ----------
+    controller : ForceController
+    stiffness_N_per_m : float
+        K_e (N/m).
+
+    Returns
+    -------
+    ndarray, shape (3 + n, 3 + n), or None
+        None for a static controller or a near-singular A_K (cond ≥ 10¹²).
+    """
+    c = _check_controller(controller)
+    n = c.order
+    if not (n and np.linalg.cond(c.A) < 1e12):
+        return None
+    T = np.eye(3 + n)
+    T[3:, 0] = np.linalg.solve(c.A, c.B) * float(stiffness_N_per_m)
+    return T
 
 
 def frozen_loop_matrix(controller: ForceController, tau_m_s: float,

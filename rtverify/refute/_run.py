@@ -227,18 +227,24 @@ def _certify_key(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, salt, lmi)
                          "lmi": lmi}, salt)
 
 
-def _certify_row(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, lmi: bool = True) -> dict:
+def _certify_row(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, lmi: bool = True,
+                 hints=(), out_hint: list | None = None) -> dict:
     """The decided robust-stability answer (``certify_loop``) as a flat table row.
 
     ``analytic_*``: the exact frozen route on the whole (τ_m, κ') box (edge theorem);
     ``lmi_*``: the rate-bounded Lyapunov route (exactly verified); ``robust_*``: the decision.
+    ``hints``: preconditioners of neighbouring members (``certify_loop(hints=...)``); the
+    certificate's own preconditioner is appended to ``out_hint`` (if given and certified).
     """
     from rtverify.certify import certify_loop
 
     t0 = time.perf_counter()
     try:
         r = certify_loop(c, (tau_lo, tau_hi), kappa_interval_1_s2=tuple(kappa),
-                         kappa_rate_1_s3=rate, stiffness_N_per_m=Ke, lyapunov=lmi)
+                         kappa_rate_1_s3=rate, stiffness_N_per_m=Ke, lyapunov=lmi,
+                         hints=hints)
+        if out_hint is not None and r.preconditioner is not None:
+            out_hint.append(r.preconditioner)
         fr, ly = r.routes["frozen_edge"], r.routes.get("lmi_rate", {"status": "not_run"})
         row = {"tau_max_s": float(r.tau_max_s) if math.isfinite(r.tau_max_s) else 0.0,
                "margin_status": r.tau_max_status, "analytic_status": fr["status"],
@@ -271,8 +277,18 @@ def _certify_row(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, lmi: bool 
 
 
 def _certify_worker(item, kappa, rate, tau_lo, tau_hi, Ke, lmi):
-    """Worker: certificate rows for a list of controller rows."""
-    return [_certify_row(_fc_from_row(cr), kappa, rate, tau_lo, tau_hi, Ke, lmi) for cr in item]
+    """Worker: certificate rows for a chain of neighbouring members (controller rows).
+
+    The members are certified in order; each Lyapunov certificate preconditions the next
+    members (the two most recent are tried first, Clarabel only; ``certify_loop(hints=)``).
+    This changes the cost, not what a certificate proves.
+    """
+    hints: list = []
+    rows = []
+    for cr in item:
+        rows.append(_certify_row(_fc_from_row(cr), kappa, rate, tau_lo, tau_hi, Ke, lmi,
+                                 hints=hints[-2:][::-1], out_hint=hints))
+    return rows
 
 
 def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
@@ -452,6 +468,29 @@ def _stage_designs(S: _Setup, dist) -> list[Member]:
     return members
 
 
+#: Longest chain of neighbouring members certified in one task (preconditioning each other).
+CHAIN_MAX = 6
+
+
+def _certificate_chains(todo) -> list[list[int]]:
+    """Indices of ``todo`` (member id, key, controller) split into chains of neighbours.
+
+    Neighbours: consecutive members of one candidate with the same controller order (the
+    grid order, then the edge members). Chains hold at most ``CHAIN_MAX`` members and are
+    ordered by decreasing controller order, so that the expensive multi-time-scale chains
+    start first on the workers.
+    """
+    groups: dict = {}
+    for i, (mid, _, c) in enumerate(todo):
+        groups.setdefault((mid.split("[", 1)[0], c.order), []).append(i)
+    chains = []
+    for (_, order), idx in groups.items():
+        for k in range(0, len(idx), CHAIN_MAX):
+            chains.append((order, idx[k:k + CHAIN_MAX]))
+    chains.sort(key=lambda oc: -oc[0])            # stable: ties keep the member order
+    return [c for _, c in chains]
+
+
 def _stage_certificates(S: _Setup, members: list[Member], lmi: bool) -> dict:
     """The analytic and LMI certificates of every designed member, by member id."""
     from rtverify.study._executors import map_unordered
@@ -468,15 +507,16 @@ def _stage_certificates(S: _Setup, members: list[Member], lmi: bool) -> dict:
             todo.append((m.member_id, key, m.controller))
     bar = _bar(len(members), "certificates", S.progress)
     bar.update(len(members) - len(todo))
-    # one member per task: the multi-time-scale members take tens of seconds each
-    items = [[_fc_to_row(c)] for _, _, c in todo]
+    chains = _certificate_chains(todo)
+    items = [[_fc_to_row(todo[i][2]) for i in ch] for ch in chains]
     for idx, rows in map_unordered(_certify_worker, items,
                                    args=(tuple(S.kappa), S.rate, S.tau_lo, S.tau_hi, S.Ke, lmi),
                                    jobs=S.jobs):
-        mid, key, _ = todo[idx]
-        S.store.put(key, rows[0])
-        certs[mid] = rows[0]
-        bar.update(1)
+        for i, row in zip(chains[idx], rows):
+            mid, key, _ = todo[i]
+            S.store.put(key, row)
+            certs[mid] = row
+        bar.update(len(rows))
         S.store.flush()
     bar.close()
     S.store.flush()

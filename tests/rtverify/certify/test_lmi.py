@@ -1,105 +1,99 @@
-"""LMI robust stability: certificates, their independent re-check and refusals."""
+"""The rate-bounded Lyapunov route (lmi.box_parameter_stability, Clarabel, exact re-check):
+certificates, their exact re-check, refusals, and the LMI omega0 limit built on it."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from rtverify.certify import kappa_range, kappa_rate_bound, robust_stability_lmi
+from rtverify.certify import (kappa_range, kappa_rate_bound, make_controller, omega0_limit_lmi,
+                              pd_omega0_limit_closed_form, static_response_transform)
+from rtverify.certify._decide import _lyapunov_certificate
+from rtverify.certify._linear import normal_axis_affine
 from rtverify.controller import pd_controller
 
 KR = kappa_range()
 RATE = kappa_rate_bound()
+KE = 1.0e6
+
+
+def _clarabel(c, tau_range, rate=RATE):
+    return _lyapunov_certificate(c, tau_range, KR, rate, KE, use_sdpa=False)
 
 
 @pytest.mark.parametrize("delta", [1e6, math.inf])
-def test_certified_over_tau_interval_and_configurations(delta):
-    c = pd_controller(400.0, delta)
-    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
-    assert r.status == "certified" and r.verify(c)
-    r2 = robust_stability_lmi(c, (1 / 800, 1 / 400), KR)           # arbitrary variation
-    assert r2.status == "certified" and r2.verify(c)
+def test_pd_certified_and_exactly_verified(delta):
+    cert = _clarabel(pd_controller(400.0, delta), (1 / 800, 1 / 400))
+    assert cert.status == "certified" and cert.info["route"] == "clarabel"
+    assert cert.verify(exact=True)
+    # the certified box contains the asked one: θ = 1/τ_m rounded outwards
+    lo, hi = cert.info["theta_interval"]
+    assert lo <= 400.0 and hi >= 800.0
 
 
-def test_refused_for_unstable_configuration():
-    # literal δ = 10³ rad/s is unstable at ω0 = 400, τ_m = 1/400 (τ_max ≈ 1.7 ms)
-    c = pd_controller(400.0, 1e3)
-    r = robust_stability_lmi(c, (1 / 400, 1 / 400), KR, kappa_rate_1_s3=RATE)
-    assert r.status in ("infeasible", "not_certified", "solver_failed")
-    assert not r.certified
+def test_tampered_certificate_fails_the_exact_check():
+    cert = _clarabel(pd_controller(400.0, math.inf), (1 / 800, 1 / 400))
+    bad = dict(cert.variables, P0=-np.asarray(cert.variables["P0"], dtype=float))
+    assert not dataclasses.replace(cert, variables=bad).verify(exact=True)
+
+
+def test_refused_beyond_the_frozen_limit():
+    # literal δ = 10³ rad/s: unstable at ω0 = 400, τ_m = 1/400 (τ_max ≈ 1.7 ms)
+    assert _clarabel(pd_controller(400.0, 1e3), (1 / 400, 1 / 400)).status != "certified"
     # ideal PD beyond the frozen limit 1/τ + √(1/τ² + κ_min) ≈ 847 rad/s
-    r = robust_stability_lmi(pd_controller(880.0, math.inf), (1 / 400, 1 / 400), KR,
-                             kappa_rate_1_s3=RATE)
-    assert not r.certified
+    w_frozen = pd_omega0_limit_closed_form(1 / 400, KR[0])
+    assert _clarabel(pd_controller(1.01 * w_frozen, math.inf),
+                     (1 / 400, 1 / 400)).status != "certified"
 
 
-def test_tampered_certificate_fails_verify():
-    c = pd_controller(400.0, math.inf)
-    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
-    assert r.verify(c)
-    from dataclasses import replace
-    bad = replace(r, P0=-r.P0)
-    assert not bad.verify(c)
-    # the same matrices do not certify a controller beyond the limit
-    assert not r.verify(pd_controller(900.0, math.inf))
-
-
-def test_arbitrary_variation_is_more_conservative():
-    c = pd_controller(800.0, math.inf)
-    assert not robust_stability_lmi(c, (1 / 400, 1 / 400), KR).certified
-    assert robust_stability_lmi(c, (1 / 400, 1 / 400), KR, kappa_rate_1_s3=RATE).certified
-
-
-@pytest.mark.parametrize("kind", ["hinf", "h2"])
-def test_designed_controllers_certified(kind):
-    from rtverify.certify import make_controller
-    c = make_controller(kind, 400.0)
-    r = robust_stability_lmi(c, (1 / 800, 1 / 400), KR, kappa_rate_1_s3=RATE)
-    assert r.certified and r.verify(c)
-
-
-def test_shared_lmi_library_agrees():
-    from rtverify.certify import lag_margin, lmi_library_crosscheck
-    ok = lmi_library_crosscheck(pd_controller(400.0, math.inf), (1 / 800, 1 / 400), KR)
-    if not ok:
-        pytest.skip("lmi.stability not available")
-    assert all(c.status == "certified" for c in ok.values())
-    assert all(bool(c.verify()) for c in ok.values())
-    # literal δ: unstable at the worst configuration, stable at the lightest one — the
-    # shared library's frozen-κ certificates agree with the exact margins
-    c = pd_controller(400.0, 1e3)
-    res = lmi_library_crosscheck(c, (1 / 800, 1 / 400), KR)
-    assert res["pdl_kappa_min"].status != "certified"
-    assert (lag_margin(c, KR[1]).tau_max_s > 1 / 400) == (res["pdl_kappa_max"].status == "certified")
-
-
-def test_lyapunov_exact_similarity_rung_certifies_and_verifies():
-    from dataclasses import replace
-
-    from rtverify.certify._lmi import _lyapunov_formulation
-
-    kap = tuple(kappa_range())
-    rate = kappa_rate_bound()
-    common = dict(tau_interval_s=(1 / 800, 1 / 200), kappa_interval_1_s2=kap,
-                  kappa_rate_1_s3=rate, parameter_dependent=True)
-    opts = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
-    c = pd_controller(400.0, 1e6)
-    r = _lyapunov_formulation(c, (1 / 800, 1 / 200), kap, rate, 1e6, True, 1e8, opts, common)
-    assert r.certified and r.formulation == "lyapunov_exact" and r.verify(c)
-    assert not replace(r, P0=-r.P0).verify(c)
-    assert not r.verify(pd_controller(900.0, 1e6))
-    # an unstable loop gets no transform at all
-    assert _lyapunov_formulation(pd_controller(900.0, 1e6), (1 / 800, 1 / 200), kap, rate, 1e6,
-                                 True, 1e8, opts, common) is None
-
-
-def test_paper_hinf_certified_over_full_tau_range():
-    # the paper's H∞ design at ω0 = 400 over the whole τ_m ∈ [1/800, 1/200] s, κ-rate bounded
-    from dataclasses import replace
-
-    from rtverify.certify import make_controller
+def test_static_response_transform_is_a_similarity():
     c = make_controller("hinf", 400.0)
-    r = robust_stability_lmi(c, (1 / 800, 1 / 200), KR, kappa_rate_1_s3=RATE)
-    assert r.certified and r.verify(c)
-    bad = replace(r, P0=r.P0 - 2.0 * r.min_margin * np.eye(r.P0.shape[0]) - np.eye(r.P0.shape[0]))
-    assert not bad.verify(c)
+    T = static_response_transform(c, KE)
+    A0, A1 = normal_axis_affine(c, KR[0], stiffness_N_per_m=KE)
+    A = A0 + 400.0 * A1
+    ev = np.sort_complex(np.linalg.eigvals(A))
+    ev_t = np.sort_complex(np.linalg.eigvals(T @ A @ np.linalg.inv(T)))
+    assert np.allclose(ev, ev_t, rtol=1e-6, atol=1e-6 * np.max(np.abs(ev)))
+    # the controller rows of T hold the static response A_K⁻¹ B_K K_e, the rest is identity
+    assert np.allclose(T[3:, 0], np.linalg.solve(c.A, c.B) * KE)
+    assert np.array_equal(np.delete(T, 0, axis=1), np.delete(np.eye(T.shape[0]), 0, axis=1))
+    assert static_response_transform(pd_controller(400.0, math.inf), KE) is None
+
+
+def test_lmi_limit_of_the_ideal_pd_below_the_frozen_closed_form():
+    """The certified limit (time-varying configuration, τ_m ∈ [1/800, 1/400]) cannot exceed
+    the exact frozen limit of the worst configuration (closed form), and lies close below it;
+    the certificate holds at the limit and fails just above the closed form."""
+    w_frozen = pd_omega0_limit_closed_form(1 / 400, KR[0])
+    w = omega0_limit_lmi("pd", 1 / 400, math.inf, rel_tol=2e-3)
+    assert 0.97 * w_frozen < w <= w_frozen
+    assert _clarabel(pd_controller(w, math.inf), (1 / 800, 1 / 400)).status == "certified"
+
+
+def test_preconditioner_from_a_neighbour_lets_clarabel_certify():
+    """The paper's H∞ loop needs the multiprecision step unaided; the preconditioner of a
+    neighbouring certificate (ω0 = 400) lets Clarabel certify ω0 = 500, and the result is
+    exactly verified. A hint never certifies a loop that is unstable on the box."""
+    from rtverify.certify import certify_loop, preconditioner_of
+
+    tau = (1 / 800, 1 / 400)
+    seed = _lyapunov_certificate(make_controller("hinf", 400.0), tau, KR, RATE, KE,
+                                 use_sdpa=True)
+    assert seed.status == "certified" and "sdpa" in seed.info["route"]
+    H = preconditioner_of(seed)
+    assert H is not None and H.shape == (6, 6)
+    assert _clarabel(make_controller("hinf", 500.0), tau).status != "certified"
+    c = certify_loop(make_controller("hinf", 500.0), tau, hints=[H])
+    assert c.status == "certified" and c.routes["lmi_rate"]["route"] == "hint+clarabel"
+    assert c.preconditioner is not None and "preconditioner" not in c.as_dict()
+    # beyond the frozen limit (≈ 864 rad/s at τ_m = 1/400 s): the hint cannot certify
+    bad = _lyapunov_certificate(make_controller("hinf", 900.0), tau, KR, RATE, KE,
+                                use_sdpa=False, hints=[H, c.preconditioner])
+    assert bad.status != "certified"
+    # a hint of another shape is ignored, a garbage one cannot fake a certificate
+    rng = np.random.default_rng(0)
+    assert _lyapunov_certificate(pd_controller(1.01 * pd_omega0_limit_closed_form(1 / 400, KR[0]),
+                                               math.inf), (1 / 400, 1 / 400), KR, RATE, KE,
+                                 use_sdpa=False,
+                                 hints=[H, rng.standard_normal((4, 4))]).status != "certified"

@@ -1,0 +1,69 @@
+"""The stability tables of README.md and docs/certify.md equal the results file written by
+`python experiments/stability_table.py --out docs/data` (docs/data/stability_table.csv and
+docs/data/delta.csv), at the printed precision."""
+
+import csv
+import math
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs" / "data"
+LABEL = {"pd": ("PD", "pd"), "hinf": ("H∞", "hinf"), "h2": ("H2", "h2")}
+COLS = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_floquet_rad_s",
+        "omega0_max_simulated_rad_s", "omega0_max_no_lagged_compensation_rad_s")
+
+
+def _fmt(x: str, nd: int = 0) -> str:
+    v = float(x)
+    if math.isnan(v):
+        return "—"
+    return "∞" if math.isinf(v) else f"{v:.{nd}f}"
+
+
+def _csv(name):
+    with open(DATA / name, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _table_rows(text: str, header_start: str) -> dict:
+    block = text[text.index(header_start):]
+    rows = {}
+    for line in block.splitlines()[2:]:
+        line = line.strip()
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[(cells[0], cells[1])] = cells[2:]
+    return rows
+
+
+@pytest.mark.parametrize("doc, header, label_index", [
+    ("README.md", "| controller | τ_m (s) | analytic | LMI |", 0),
+    ("docs/certify.md", "| controller | τ_m (s) | ω0 analytic | ω0 LMI |", 1),
+])
+def test_stability_table_matches_results_file(doc, header, label_index):
+    rows = _table_rows((ROOT / doc).read_text(), header)
+    data = _csv("stability_table.csv")
+    assert len(data) == 15 and len(rows) == 15
+    for r in data:
+        key = (LABEL[r["controller"]][label_index], f"1/{1 / float(r['tau_m_s']):.0f}")
+        cells = rows[key]
+        assert cells[:5] == [_fmt(r[c]) for c in COLS], key
+        tm = _fmt(str(1e3 * float(r["tau_max_at_omega0_400_s"])), 3)
+        assert cells[5] in (tm, ""), key          # the README prints it once per controller
+    # the certified limit never exceeds the frozen (analytic) one
+    for r in data:
+        lmi, an = float(r["omega0_max_lmi_rad_s"]), float(r["omega0_max_analytic_rad_s"])
+        assert math.isnan(lmi) or lmi <= an * (1 + 1e-12)
+
+
+def test_delta_table_matches_results_file():
+    rows = _table_rows((ROOT / "docs" / "certify.md").read_text(),
+                       "| δ reading | τ_max @ ω0=400 (ms) |")
+    for r in _csv("delta.csv"):
+        cells = rows[(r["reading"], _fmt(str(1e3 * float(r["tau_max_at_400_s"])), 3))]
+        assert cells == [_fmt(str(1e3 * float(r["tau_max_at_800_s"])), 3),
+                         _fmt(r["omega0_max_analytic_rad_s"]),
+                         _fmt(r["omega0_max_floquet_rad_s"])], r["reading"]
