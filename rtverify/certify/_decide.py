@@ -279,7 +279,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                   "rate-bounded Lyapunov LMI is not feasible in the affine P(theta, kappa) "
                   "family" + (f" (best normalised strictness {bs:.3g} < 0)" if bs is not None
                               and bs < 0 else " (solvers: " + ", ".join(
-                                  f"{a['solver']}={a['status']}" for a in lmi_r["attempts"])
+                                  f"{a['step']}={a['status']}" for a in lmi_r["attempts"])
                               + ")"))
     else:
         reason = "frozen route undecided: " + frozen.reason

@@ -23,7 +23,7 @@ data of the controller realisation that is simulated.
 
 This proves *frozen* stability on the κ continuum (every constant configuration), which
 the earlier per-κ grid certificate could not; the time variation of κ along the
-trajectory is the Lyapunov route's job (``_lmi``).
+trajectory is the Lyapunov route's job (``certify_loop``, ``lmi.box_parameter_stability``).
 """
 
 from __future__ import annotations

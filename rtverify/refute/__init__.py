@@ -6,13 +6,13 @@ Criterion (fixed before any number was computed)
 A design *qualifies* iff, for every τ_m ∈ [τ_lo, τ_hi] = [1/800, 1/200] s and every
 configuration along the circle,
 
-1. **analytic**: the frozen normal-axis loop of the evaluation model is proven stable for
-   every τ_m ∈ [τ_lo, τ_hi] in exact arithmetic (``interval_certificate_over_kappa``: exact
-   Routh at τ_lo, no real root of the τ-resultant in the interval, at 5 configurations
-   plus the float-worst one); τ_max (``margin_over_kappa``) is reported alongside;
+1. **analytic**: every frozen (τ_m, κ') of the box [τ_lo, τ_hi] × [κ_min, κ_max] is proved
+   Hurwitz in exact arithmetic (``frozen_box_certificate``: edge theorem, resultant/Sturm
+   counts, Routh arrays); τ_max (``margin_over_kappa``) is reported alongside;
 2. **LMI**: the parameter-dependent Lyapunov certificate over θ = 1/τ_m ∈ [200, 800] 1/s and
-   κ' ∈ [κ_min, κ_max] with the actual rate bound (``robust_stability_lmi``) is certified
-   and its stored matrices pass ``LmiStability.verify`` (re-check without the solver);
+   κ' ∈ [κ_min, κ_max] with the actual rate bound (the Lyapunov route of ``certify_loop``,
+   ``lmi.box_parameter_stability``) holds in exact rational arithmetic; neighbouring members
+   are certified in chains, each certificate preconditioning the next (cost only);
 3. **simulation**: the nonlinear evaluation model is simulated on a τ_m grid including both
    end points, every run is stable with contact kept, and the RMS values are converged in
    the step size (the same runs at half the step agree to ``CONVERGENCE_RTOL``) — a number
