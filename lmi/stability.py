@@ -501,11 +501,6 @@ def _exact_similar(mats, M):
     return out, Mf, Mi
 
 
-#: A Clarabel optimum of the strictness below minus this (100× Clarabel's default gap
-#: tolerance, on the normalised SDP whose strictness is at most 1) is taken as accurate.
-_ACCURATE_NEGATIVE_SLACK = 1e-6
-
-
 def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, *,
                                     kappa_rate: float | None = None, transform=None,
                                     sdpa_options: dict | None = None) -> Certificate:
@@ -521,8 +516,7 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
        only the *preconditioner* needs it) with a large bound on P, giving P̂;
     3. the congruence y = R x with P̂_mid = RᵀR (R rounded to a rational matrix) is applied
        *exactly* — M A M⁻¹ in rational arithmetic — so that P ≈ I solves the new problem,
-       which is solved again (Clarabel, then SDPA — unless Clarabel returned an accurate,
-       clearly negative optimum of that same SDP, which the re-solve cannot improve);
+       which is solved again (Clarabel, then SDPA);
     4. a candidate counts only if every strict LMI holds in exact rational arithmetic for the
        exactly transformed data (``Certificate.verify(exact=True)``).
 
@@ -611,22 +605,11 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
                 c1, ok = attempt(ex2, M2, "congruence+clarabel", None)
                 if ok is not None:
                     return ok
-                s1 = c1.info.get("slack")
-                if (str(c1.solver_status) == "optimal" and s1 is not None
-                        and s1 < -_ACCURATE_NEGATIVE_SLACK):
-                    # Clarabel solved this very SDP to optimality with a clearly negative
-                    # optimum: the multiprecision re-solve of the same problem cannot find a
-                    # positive one, so it is skipped (recorded as an attempt)
-                    attempts.append({"step": "congruence+sdpa_gmp", "status": "skipped",
-                                     "solver_status": "not run: same SDP, Clarabel optimum "
-                                                      f"{s1:.3g} < 0", "slack": None})
-                    best = c1
-                else:
-                    sd2 = dict(sd, lambdaStar=1e10)
-                    c2, ok = attempt(ex2, M2, "congruence+sdpa_gmp", sd2)
-                    if ok is not None:
-                        return ok
-                    best = c2 if c2.variables.get("P0") is not None else best
+                sd2 = dict(sd, lambdaStar=1e10)
+                c2, ok = attempt(ex2, M2, "congruence+sdpa_gmp", sd2)
+                if ok is not None:
+                    return ok
+                best = c2 if c2.variables.get("P0") is not None else best
     status = best.status if best.status != "certified" else "not_certified"
     return dataclasses.replace(best, status=status,
                                info=dict(best.info, attempts=attempts, route=None,

@@ -195,7 +195,9 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=
                          "in the range: parameter-dependent Lyapunov function of an exactly "
                          "similar system, every strict LMI checked in exact arithmetic")
     else:
-        slacks = [a["slack"] for a in attempts if a.get("slack") is not None]
+        # the strictness of the loop's own route (a hint's problem is normalised differently)
+        slacks = [a["slack"] for a in attempts if a.get("slack") is not None
+                  and not a["step"].startswith("hint+")]
         out["best_slack"] = max(slacks) if slacks else None
     return out, cert
 

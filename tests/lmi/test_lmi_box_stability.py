@@ -57,23 +57,3 @@ def test_bad_input():
         box_parameter_stability(A0, A1, A2, (0, 1), (1.0, 4.0), kappa_rate=-1.0)
     with pytest.raises(ValueError, match="A2"):
         box_parameter_stability(A0, A1, np.full((2, 2), np.nan), (0, 1), (1.0, 4.0))
-
-
-def test_refined_skips_only_a_redundant_multiprecision_resolve():
-    """Parametric resonance under a fast rate is not certified by the refined route; the
-    multiprecision re-solve after the congruence is skipped only when Clarabel solved that
-    same SDP to an accurate, clearly negative optimum."""
-    pytest.importorskip("sdpap")
-    from lmi import box_parameter_stability_refined
-
-    A0 = np.array([[0.0, 1.0], [0.0, -0.1]])
-    A2 = np.array([[0.0, 0.0], [-1.0, 0.0]])
-    c = box_parameter_stability_refined(A0, np.zeros((2, 2)), A2, (0, 0), (0.5, 1.5),
-                                        kappa_rate=1e3)
-    assert c.status != "certified"
-    att = c.info["attempts"]
-    assert [a["step"] for a in att][:2] == ["clarabel", "sdpa_gmp"]
-    for prev, a in zip(att, att[1:]):
-        if a.get("status") == "skipped":
-            assert prev["step"] == "congruence+clarabel"
-            assert prev["solver_status"] == "optimal" and prev["slack"] < -1e-6
