@@ -13,7 +13,8 @@ Routes timed on the hardest members (the refutation's H∞/H2 designs, modes 1e-
 ``hinted``
     ``certify_loop(hints=[...])`` with the preconditioner of a neighbouring member's
     certificate (same design at a neighbouring parameter), Clarabel only if it certifies —
-    what the refutation does along each chain of neighbours.
+    what the refutation does along each chain of neighbours with ``lyapunov_hints=True``
+    (timed next to the default run).
 
 Every certificate counts only after the exact re-check, in every route.
 
@@ -134,12 +135,17 @@ def main(argv=None) -> int:
     if not args.skip_refute:
         from rtverify.pipeline import refute
 
-        out["load_average_before_refute"] = _load()
-        with tempfile.TemporaryDirectory() as d:
-            t = time.perf_counter()
-            s = refute(d, jobs=args.jobs, progress=False, write=False)
-            out["refute_cold_s"] = time.perf_counter() - t
-        out["refute_stage_s"] = {k: round(v, 1) for k, v in s["timings_s"].items()}
+        for label, hints in (("", False), ("_hints", True)):
+            out[f"load_average_before_refute{label}"] = _load()
+            with tempfile.TemporaryDirectory() as d:
+                t = time.perf_counter()
+                s = refute(d, jobs=args.jobs, progress=False, write=False,
+                           lyapunov_hints=hints)
+                out[f"refute_cold_s{label}"] = time.perf_counter() - t
+            out[f"refute_stage_s{label}"] = {k: round(v, 1) for k, v in s["timings_s"].items()}
+            out[f"refute_ranking{label}"] = [r["member_id"] for r in s["ranking"]]
+        out["refute_same_ranking_with_hints"] = (out["refute_ranking"]
+                                                 == out["refute_ranking_hints"])
         out["refute_jobs"] = args.jobs
         out["refute_earlier_cold_s"] = EARLIER_REFUTE_COLD_S
         out["load_average_after_refute"] = _load()

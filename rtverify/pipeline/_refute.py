@@ -16,7 +16,7 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
            tau_grid_s: Sequence[float] = TAU_GRID_S, params: StudyParams | None = None,
            sim_options: dict | None = None, cache: bool = True, lmi: bool = True,
            convergence_check: bool = True, progress: bool = True,
-           write: bool = True) -> dict:
+           write: bool = True, lyapunov_hints: bool = False) -> dict:
     """Run the refutation study (:func:`rtverify.refute.run_refutation`) and write its outputs.
 
     Parameters
@@ -46,6 +46,9 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
         tqdm progress bars on stderr.
     write : bool
         Write the files (False: return the summary only).
+    lyapunov_hints : bool
+        Certify chains of neighbouring members that precondition each other (cost only;
+        see :func:`rtverify.refute.run_refutation`).
 
     Returns
     -------
@@ -57,7 +60,8 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     out = Path(out_dir)
     result = run_refutation(out / "cache" if cache else None, jobs=jobs, candidates=candidates,
                             tau_grid_s=tau_grid_s, params=params, sim_options=sim_options,
-                            lmi=lmi, convergence_check=convergence_check, progress=progress)
+                            lmi=lmi, convergence_check=convergence_check, progress=progress,
+                            lyapunov_hints=lyapunov_hints)
     summary = result.summary
     if write:
         summary["files"] = write_refutation(out, result)

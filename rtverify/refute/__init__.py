@@ -11,8 +11,9 @@ configuration along the circle,
    counts, Routh arrays); τ_max (``margin_over_kappa``) is reported alongside;
 2. **LMI**: the parameter-dependent Lyapunov certificate over θ = 1/τ_m ∈ [200, 800] 1/s and
    κ' ∈ [κ_min, κ_max] with the actual rate bound (the Lyapunov route of ``certify_loop``,
-   ``lmi.box_parameter_stability``) holds in exact rational arithmetic; neighbouring members
-   are certified in chains, each certificate preconditioning the next (cost only);
+   ``lmi.box_parameter_stability``) holds in exact rational arithmetic (optionally,
+   ``lyapunov_hints``, neighbouring members in chains that precondition each other: cost
+   only);
 3. **simulation**: the nonlinear evaluation model is simulated on a τ_m grid including both
    end points, every run is stable with contact kept, and the RMS values are converged in
    the step size (the same runs at half the step agree to ``CONVERGENCE_RTOL``) — a number

@@ -472,11 +472,11 @@ def _stage_designs(S: _Setup, dist) -> list[Member]:
 CHAIN_MAX = 6
 
 
-def _certificate_chains(todo) -> list[list[int]]:
+def _certificate_chains(todo, chain_max: int = CHAIN_MAX) -> list[list[int]]:
     """Indices of ``todo`` (member id, key, controller) split into chains of neighbours.
 
     Neighbours: consecutive members of one candidate with the same controller order (the
-    grid order, then the edge members). Chains hold at most ``CHAIN_MAX`` members and are
+    grid order, then the edge members). Chains hold at most ``chain_max`` members and are
     ordered by decreasing controller order, so that the expensive multi-time-scale chains
     start first on the workers.
     """
@@ -485,14 +485,19 @@ def _certificate_chains(todo) -> list[list[int]]:
         groups.setdefault((mid.split("[", 1)[0], c.order), []).append(i)
     chains = []
     for (_, order), idx in groups.items():
-        for k in range(0, len(idx), CHAIN_MAX):
-            chains.append((order, idx[k:k + CHAIN_MAX]))
+        for k in range(0, len(idx), chain_max):
+            chains.append((order, idx[k:k + chain_max]))
     chains.sort(key=lambda oc: -oc[0])            # stable: ties keep the member order
     return [c for _, c in chains]
 
 
-def _stage_certificates(S: _Setup, members: list[Member], lmi: bool) -> dict:
-    """The analytic and LMI certificates of every designed member, by member id."""
+def _stage_certificates(S: _Setup, members: list[Member], lmi: bool,
+                        lyapunov_hints: bool = False) -> dict:
+    """The analytic and LMI certificates of every designed member, by member id.
+
+    ``lyapunov_hints``: certify chains of neighbouring members, each certificate
+    preconditioning the next (``_certify_worker``); otherwise one member per task.
+    """
     from rtverify.study._executors import map_unordered
 
     certs, todo = {}, []
@@ -507,7 +512,7 @@ def _stage_certificates(S: _Setup, members: list[Member], lmi: bool) -> dict:
             todo.append((m.member_id, key, m.controller))
     bar = _bar(len(members), "certificates", S.progress)
     bar.update(len(members) - len(todo))
-    chains = _certificate_chains(todo)
+    chains = _certificate_chains(todo, CHAIN_MAX if lyapunov_hints else 1)
     items = [[_fc_to_row(todo[i][2]) for i in ch] for ch in chains]
     for idx, rows in map_unordered(_certify_worker, items,
                                    args=(tuple(S.kappa), S.rate, S.tau_lo, S.tau_hi, S.Ke, lmi),
@@ -654,7 +659,8 @@ class Refutation:
 def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
                    tau_grid_s: Sequence[float] = TAU_GRID_S, params: StudyParams | None = None,
                    sim_options: dict | None = None, lmi: bool = True,
-                   convergence_check: bool = True, progress: bool = True) -> Refutation:
+                   convergence_check: bool = True, progress: bool = True,
+                   lyapunov_hints: bool = False) -> Refutation:
     """Run the refutation study: design, certify, simulate, check convergence, qualify, rank.
 
     Parameters
@@ -677,6 +683,11 @@ def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
         Re-simulate each candidate's leading members at half the step.
     progress : bool
         tqdm progress bars on stderr.
+    lyapunov_hints : bool
+        Certify chains of neighbouring members (same candidate and controller order), each
+        Lyapunov certificate preconditioning the next (``certify_loop(hints=)``, Clarabel
+        first). It changes the cost, never what ``certified`` proves; off by default until a
+        complete cold run has shown it leaves the study's tables unchanged.
 
     Returns
     -------
@@ -695,7 +706,7 @@ def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
     # disturbance model for the surrogate-based designs (recomputed, cached)
     dist = timed("disturbance", _disturbance, S.params, S.opt_kw, S.grid, S.store, S.salt)
     members = timed("design", _stage_designs, S, dist)
-    certs = timed("certify", _stage_certificates, S, members, lmi)
+    certs = timed("certify", _stage_certificates, S, members, lmi, lyapunov_hints)
     designed = [m for m in members if m.controller is not None]
     sims = timed("simulate", _stage_simulations, S, designed)
     mdf = pd.DataFrame([_member_row(m, certs.get(m.member_id)) for m in members])

@@ -202,3 +202,19 @@ def test_failed_certificate_excludes_best_rms_in_study(tmp_path, monkeypatch):
     s = refute(tmp_path, candidates=cands, tau_grid_s=GRID, sim_options=SHORT, jobs=1,
                progress=False, convergence_check=False, cache=False, write=False)
     assert [r["candidate"] for r in s["ranking"]] == ["a_pd300"]
+
+
+def test_certificate_chains_group_neighbours():
+    """Chains: one candidate and controller order each, grid order kept, at most chain_max
+    members, higher orders first; chain_max = 1 is one member per task."""
+    from types import SimpleNamespace
+
+    from rtverify.refute._run import _certificate_chains
+
+    def m(mid, order):
+        return (mid, "key", SimpleNamespace(order=order))
+    todo = [m("pd[w=1]", 1), m("pd[w=2]", 1), m("hinf[a=1]", 6), m("pd[w=3]", 1),
+            m("hinf[a=2]", 5), m("hinf[a=3]", 6), m("pd[w=4]", 1)]
+    assert _certificate_chains(todo, 3) == [[2, 5], [4], [0, 1, 3], [6]]
+    one = _certificate_chains(todo, 1)
+    assert sorted(i for c in one for i in c) == list(range(7)) and all(len(c) == 1 for c in one)
