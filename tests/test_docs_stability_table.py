@@ -67,3 +67,21 @@ def test_delta_table_matches_results_file():
         assert cells == [_fmt(str(1e3 * float(r["tau_max_at_800_s"])), 3),
                          _fmt(r["omega0_max_analytic_rad_s"]),
                          _fmt(r["omega0_max_floquet_rad_s"])], r["reading"]
+
+
+def test_refutation_cold_run_numbers_match_results_file():
+    """The cold-run figures quoted in README.md and docs/refute.md are those of
+    docs/data/refute_cold_run.json, and its per-route CPU times add up."""
+    import json
+
+    d = json.loads((DATA / "refute_cold_run.json").read_text())
+    readme = (ROOT / "README.md").read_text()
+    refute_md = (ROOT / "docs" / "refute.md").read_text()
+    for text in (readme, refute_md):
+        assert f"{d['wall_s']:.0f} s" in text and f"{d['stages_s']['certify']:.0f} s" in text
+    routes = d["certificate_cpu_s_by_route"]
+    assert sum(r["members"] for r in routes.values()) == 84
+    assert abs(sum(r["sum_s"] for r in routes.values()) - d["certificate_cpu_s_total"]) < 1.0
+    nc = routes["not_certified (all four attempts)"]
+    assert nc["members"] == 9 and f"{nc['sum_s']:.0f} s" in refute_md
+    assert f"{routes['sdpa_gmp']['sum_s']:.0f} s" in refute_md
