@@ -114,7 +114,9 @@ def main(argv=None) -> int:
         for name, c, nb in _hard_members():
             saved = _decide._SDPA_OPTIONS
             try:
-                _decide._SDPA_OPTIONS = {}          # the earlier route: default threads
+                # the earlier route: SDPA's default thread count (all cores); an empty dict
+                # would disable the multiprecision step
+                _decide._SDPA_OPTIONS = {"numThreads": os.cpu_count() or 1}
                 t = time.perf_counter()
                 old = certify_loop(c)
                 out[f"earlier_s_{name}"] = time.perf_counter() - t

@@ -85,3 +85,18 @@ def test_refutation_cold_run_numbers_match_results_file():
     nc = routes["not_certified (all four attempts)"]
     assert nc["members"] == 9 and f"{nc['sum_s']:.0f} s" in refute_md
     assert f"{routes['sdpa_gmp']['sum_s']:.0f} s" in refute_md
+
+
+def test_certify_speed_rows_match_bench_results_file():
+    """docs/certify.md §8 quotes this release's benchmark results file."""
+    import json
+
+    d = json.loads((DATA / "bench_certify.json").read_text())
+    text = (ROOT / "docs" / "certify.md").read_text()
+    names = ("hinf_lag_cover", "hinf_nominal_lag", "h2_lag_cover")
+    cold = " / ".join(f"{d[f'cold_s_{n}']:.0f}" for n in names)
+    hinted = " / ".join(f"{d[f'hinted_s_{n}']:.0f}" for n in names)
+    assert f"{cold} s at load" in text and f"{hinted} s at load" in text
+    assert all(d[f"cold_status_{n}"] == "certified" for n in names)
+    assert all(d[f"hinted_route_{n}"] == "sdpa_gmp" for n in names)     # "no gain"
+    assert f"{d['lmi_clarabel_s_pd']:.1f} s PD" in text
