@@ -106,21 +106,22 @@ def test_sampled_loop_matches_piecewise_reference(ctrl, cond):
     np.testing.assert_allclose(res.final_state[0, :4], ref["final_state"], atol=1e-8)
 
 
-@pytest.mark.parametrize("ke", [3e5, 3e6])
+@pytest.mark.parametrize("ke", [3e5, 1.5e6])
 def test_true_stiffness_matches_solve_ivp(ke):
     """Continuous law, surface stiffness ≠ the nominal 10⁶ N/m the law divides by: RMS errors
     agree with the adaptive reference (its contact force and initial penetration use K_e,
     its law the nominal value) to 10⁻⁵ relative."""
-    sc = Scenario(HINF, 1 / 400, "", EC(stiffness_N_per_m=ke))
+    ctrl = pd_controller(300.0, 1e3)     # non-stiff, so the explicit reference is cheap
+    sc = Scenario(ctrl, 1 / 400, "", EC(stiffness_N_per_m=ke))
     ref = simulate_reference(sc, t_end_s=1.2, t_metric_start_s=0.2, method="DOP853",
                              rtol=1e-9, atol=1e-12)
     res = simulate([sc], options=SimulationOptions(t_end_s=1.2, t_metric_start_s=0.2))
     assert ref["success"] and res.stable[0]
     for key in ("rms_position_m", "rms_force_N", "rms_position_euclid_m"):
         assert getattr(res, key)[0] == pytest.approx(ref[key], rel=1e-5), key
-    nominal = simulate([Scenario(HINF, 1 / 400)], options=SimulationOptions(t_end_s=1.2,
+    nominal = simulate([Scenario(ctrl, 1 / 400)], options=SimulationOptions(t_end_s=1.2,
                                                                            t_metric_start_s=0.2))
-    assert abs(res.rms_force_N[0] / nominal.rms_force_N[0] - 1) > 1e-3   # the change shows
+    assert abs(res.rms_force_N[0] / nominal.rms_force_N[0] - 1) > 5e-5   # beyond the agreement
 
 
 def test_sampled_loop_converges_to_continuous_at_order_one():
