@@ -41,7 +41,8 @@ from rtverify.certify._crossings import _loop_affine, _max_re
 from rtverify.certify._exact_margin import _exact_polys
 from rtverify.controller import ForceController
 
-__all__ = ["FrozenBoxCertificate", "frozen_box_certificate", "segment_crossing_free",
+__all__ = ["FrozenBoxCertificate", "frozen_box_certificate", "infinite_margin_certificate",
+           "segment_crossing_free",
            "triangle_margin_certificate"]
 
 
@@ -332,3 +333,69 @@ def _count_open_left(ca, cb) -> int | None:
     if res.eval(0) == 0:
         cnt -= 1
     return cnt
+
+
+def infinite_margin_certificate(controller: ForceController,
+                                kappa_interval_1_s2: tuple[float, float], *,
+                                lag_on_force_compensation: bool = True) -> dict:
+    """Exact proof that the frozen loop is Hurwitz for every τ ≥ 0 and κ' in the interval.
+
+    With p(s; τ, κ) = p0 + τ (p1 + κ p2) and p(jω) = E(u) + jω O(u), u = ω², a root on the
+    imaginary axis at ω > 0 needs R(τ, κ) = Res_u(E, O) = 0 (the leading coefficient
+    τ·lead(d_K) of p is non-zero for τ > 0, so the resultant characterises a common root),
+    and a root at s = 0 needs p0(0) = 0 (p(0) does not depend on τ or κ). Write
+    R = Σ_j c_j(κ) τ^j. If every c_j is either identically zero or of one strict sign on the
+    whole κ interval (exact Sturm count and one sign evaluation), and all these signs agree,
+    R has no root with τ > 0 for any κ there (Descartes). With p0 Hurwitz (Routh), one loop
+    p(·; 1, κ_a) Hurwitz, and the degree constant for τ > 0, no root reaches the closed right
+    half plane anywhere on (0, ∞) × [κ_a, κ_b] (zero exclusion on a connected set).
+
+    The sign test is sufficient, not necessary: ``certified`` False means *not proved*
+    (the margin may still be infinite), never that the loop is unstable.
+
+    Returns
+    -------
+    dict
+        ``certified`` (bool) and the individual checks.
+    """
+    import sympy as sp
+
+    ka, kb = (float(x) for x in kappa_interval_1_s2)
+    if not (math.isfinite(ka) and math.isfinite(kb) and 0 <= ka <= kb):
+        raise ValueError(f"`kappa_interval_1_s2` must satisfy 0 <= lo <= hi < inf, "
+                         f"got {kappa_interval_1_s2!r}")
+    lag = lag_on_force_compensation
+    c0, c1, c2 = loop_parameter_polynomials(controller, lag_on_force_compensation=lag)
+    checks = {"nominal_stable": routh_unstable_count(c0) == 0,
+              "stable_at_tau_1": routh_unstable_count(
+                  _combine([c0, c1, c2], [Fraction(1), Fraction(1), Fraction(ka)])) == 0,
+              "constant_term_nonzero": c0[-1] != 0}
+    if not all(checks.values()):
+        checks["certified"] = False
+        return checks
+    deg = len(c0) - 1
+    t, k, u = sp.symbols("t k u")
+    asc = [_rat(a) + t * (_rat(b) + k * _rat(c)) for a, b, c in zip(c0[::-1], c1[::-1], c2[::-1])]
+    E = sp.Poly(sum(asc[j] * (-1) ** (j // 2) * u ** (j // 2) for j in range(0, deg + 1, 2)), u)
+    O = sp.Poly(sum(asc[j] * (-1) ** ((j - 1) // 2) * u ** ((j - 1) // 2)
+                    for j in range(1, deg + 1, 2)), u)
+    R = sp.Poly(sp.resultant(E, O, u), t)
+    if R.is_zero:
+        checks.update(certified=False, reason="the resultant vanishes identically")
+        return checks
+    Ka, Kb = sp.Rational(Fraction(ka).numerator, Fraction(ka).denominator), \
+        sp.Rational(Fraction(kb).numerator, Fraction(kb).denominator)
+    signs = set()
+    for cj in R.all_coeffs():
+        q = sp.Poly(cj, k)
+        if q.is_zero:
+            continue
+        if q.degree() > 0 and q.count_roots(Ka, Kb) > 0:
+            signs.add(0)
+            break
+        v = q.eval(Ka)
+        signs.add(1 if v > 0 else -1)
+    checks["resultant_degree_tau"] = int(R.degree())
+    checks["coefficient_signs"] = sorted(signs)
+    checks["certified"] = bool(len(signs) == 1 and 0 not in signs)
+    return checks

@@ -110,6 +110,38 @@ def _fast_float_crossing(controller, kappa, lag, A0, A1, rel=1e-3):
     return None
 
 
+#: τ grid (s) of the float safety scan: 8 points per decade from 10⁻⁷ s to 10 s.
+_SCAN_TAUS_S = np.logspace(-7.0, 1.0, 65)
+
+
+def _scan_first_instability(A0, A1, tau_claim):
+    """Float safety net of the crossing routes: the loop's eigenvalues on ``_SCAN_TAUS_S``
+    below ``tau_claim`` (all of it when the claim is ∞). If some grid τ is unstable, the
+    first stable→unstable step is bisected (40 halvings) and its upper end returned (a τ at
+    which the loop is unstable, so the claim was too large); None when the scan agrees."""
+    prev = 0.0
+    for t in _SCAN_TAUS_S:
+        if not t < tau_claim * (1 - 1e-6):
+            break
+        try:
+            unstable = _max_re(A0, A1, float(t)) >= 0
+        except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+            continue
+        if unstable:
+            lo, hi = prev, float(t)
+            for _ in range(40):
+                mid = 0.5 * (lo + hi) if lo > 0 else hi / 2
+                if _max_re(A0, A1, mid) >= 0:
+                    hi = mid
+                else:
+                    lo = mid
+                if lo > 0 and hi - lo <= 1e-12 * hi:
+                    break
+            return hi
+        prev = float(t)
+    return None
+
+
 def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                lag_on_force_compensation: bool = True, certify: bool = True,
                rel_gap: float = 1e-6) -> LagMargin:
@@ -124,7 +156,14 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     lag_on_force_compensation : bool
         Include the lagged measured-force compensation (evaluation model: True).
     certify : bool
-        Run the exact rational checks (tens of ms); False gives the float result only.
+        Run the exact rational checks (tens of ms). False gives the float result only:
+        its status is always ``not_certified`` (the flag that it is unproved); the crossing
+        routes are cross-checked by an eigenvalue scan of 65 τ from 10⁻⁷ to 10 s, and a
+        scan point that is unstable below the crossing result replaces it
+        (``checks["float_scan"] == "corrected"``, method ``crossing+scan``). With
+        ``certify=True`` the exact checks decide; when the float crossing fails them, the
+        first root of the exact τ-resultant is used and the float value is recorded in
+        ``checks["float_tau_max_s"]`` (method ``resultant+exact``).
     rel_gap : float
         Relative distance of τ_lo, τ_hi from τ_max for the exact Routh checks.
 
@@ -160,6 +199,17 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     method = "crossing"
     status = "not_certified"
     checks: dict = {}
+    if not certify:
+        tau_scan = _scan_first_instability(A0, A1, tau_max)
+        if tau_scan is not None:
+            checks["crossing_tau_max_s"] = tau_max       # the crossing route missed it
+            checks["float_scan"] = "corrected"
+            r = _polish_crossing(A0, A1, tau_scan)
+            tau_max, w_c = (r if r is not None and r[0] <= tau_scan * (1 + 1e-6)
+                            else (tau_scan, math.nan))
+            method = "crossing+scan"
+        else:
+            checks["float_scan"] = "agrees"
     if certify:
         method = "crossing+exact"
         checks = _exact_check(controller, kappa_1_s2, lag, tau_max, rel_gap, data=data)
@@ -267,10 +317,31 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
             k_best = float(res.x)
     worst = lag_margin(controller, k_best, lag_on_force_compensation=lag_on_force_compensation,
                        certify=certify)
-    if certify and worst.status == "certified" and math.isfinite(worst.tau_max_s) and k1 > k0:
-        worst = _certify_over_interval(controller, worst, (k0, k1), lag_on_force_compensation,
-                                       tm)
+    if certify and worst.status == "certified" and k1 > k0:
+        if math.isfinite(worst.tau_max_s):
+            worst = _certify_over_interval(controller, worst, (k0, k1),
+                                           lag_on_force_compensation, tm)
+        else:
+            worst = _certify_infinite_over_interval(controller, worst, (k0, k1),
+                                                    lag_on_force_compensation)
     return worst, kap, taus
+
+
+def _certify_infinite_over_interval(controller, worst, kappa_interval, lag):
+    """An infinite margin at the float-worst κ is a claim about one κ only; prove it on the
+    whole interval (``_edge.infinite_margin_certificate``) or refuse it (``not_certified``)."""
+    from dataclasses import replace
+
+    from rtverify.certify._edge import infinite_margin_certificate
+
+    cert = infinite_margin_certificate(controller, kappa_interval, lag_on_force_compensation=lag)
+    checks = dict(worst.checks, kappa_interval_certified=cert["certified"],
+                  kappa_interval_1_s2=tuple(kappa_interval))
+    if cert["certified"]:
+        return replace(worst, checks=checks)
+    checks["reason"] = ("an infinite margin was found at the sampled configurations but could "
+                        "not be proved on the whole kappa interval (resultant sign test)")
+    return replace(worst, status="not_certified", checks=checks)
 
 
 def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
