@@ -27,16 +27,21 @@ Certification outcomes:
     Instability was proved (e.g. an exact root-count finds a right-half-plane root).
 ``not_certified``
     Neither was proved.
+``unstable_nominal``
+    The lag margin does not exist: the design loop (τ_m = 0) itself is not Hurwitz (an
+    exact Routh count when the margin is certified, float eigenvalues otherwise).
 
 Rows that could not be computed at all carry ``unavailable`` (the controller kind cannot be
-built here) or ``design_failed`` (the design raised).
+built here), ``design_failed`` (the design raised) or ``invalid`` (the simulator refused the
+scenario, e.g. a drive lag that needs more steps than the limit; the row's note says why).
 """
 
 from __future__ import annotations
 
 from enum import Enum
 
-__all__ = ["Status", "SIMULATION_STATUSES", "BOUNDED_STATUSES", "CERTIFICATION_STATUSES"]
+__all__ = ["Status", "SIMULATION_STATUSES", "BOUNDED_STATUSES", "CERTIFICATION_STATUSES",
+           "MARGIN_STATUSES"]
 
 
 class Status(str, Enum):
@@ -51,9 +56,11 @@ class Status(str, Enum):
     CERTIFIED = "certified"
     UNSTABLE = "unstable"
     NOT_CERTIFIED = "not_certified"
+    UNSTABLE_NOMINAL = "unstable_nominal"
     # rows that were not computed
     UNAVAILABLE = "unavailable"
     DESIGN_FAILED = "design_failed"
+    INVALID = "invalid"
 
     def __str__(self) -> str:  # "stable", not "Status.STABLE"
         return self.value
@@ -70,3 +77,5 @@ SIMULATION_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING, Statu
 BOUNDED_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING)
 #: Every status a certification can have.
 CERTIFICATION_STATUSES = (Status.CERTIFIED, Status.UNSTABLE, Status.NOT_CERTIFIED)
+#: Every status of a lag margin (``rtverify.certify.lag_margin`` / ``margin_over_kappa``).
+MARGIN_STATUSES = (Status.CERTIFIED, Status.NOT_CERTIFIED, Status.UNSTABLE_NOMINAL)

@@ -39,6 +39,7 @@ from rtverify.certify._interval import (LagIntervalCertificate,  # noqa: F401
                                         interval_certificate_over_kappa,
                                         lag_interval_certificate)
 from rtverify.controller import ForceController, as_force_controller
+from rtverify.status import Status
 
 __all__ = [
     "LagMargin", "controller_polynomials", "loop_polynomials", "lag_margin",
@@ -60,8 +61,9 @@ class LagMargin:
     crossing_rad_s : float
         Frequency ω of the imaginary-axis crossing at τ_max (rad/s), NaN if none.
     status : str
-        ``"certified"`` (exact checks passed), ``"not_certified"`` (float result only, or an
-        exact check failed / was degenerate), ``"unstable_nominal"`` (p0 not Hurwitz).
+        A value of :data:`rtverify.status.MARGIN_STATUSES`: ``"certified"`` (exact checks
+        passed), ``"not_certified"`` (float result only, or an exact check failed / was
+        degenerate), ``"unstable_nominal"`` (p0 not Hurwitz).
     method : str
         ``"crossing"``, ``"crossing+exact"`` or ``"closed_form"``.
     kappa_1_s2 : float
@@ -184,7 +186,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
         data = _exact_data(controller, kappa_1_s2, lag)
         nominal_ok = routh_unstable_count(data[0](Fraction(0))) == 0
     if not nominal_ok:
-        return LagMargin(0.0, math.nan, "unstable_nominal",
+        return LagMargin(0.0, math.nan, Status.UNSTABLE_NOMINAL.value,
                          "crossing+exact" if certify else "crossing", float(kappa_1_s2),
                          {"nominal_stable": False}, time.perf_counter() - t0)
     A0, A1 = _loop_affine(controller, kappa_1_s2, lag)
@@ -197,7 +199,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
         if cr:
             tau_max, w_c = _refine_crossing(controller, kappa_1_s2, lag, tau_max, w_c)
     method = "crossing"
-    status = "not_certified"
+    status = Status.NOT_CERTIFIED.value
     checks: dict = {}
     if not certify:
         tau_scan = _scan_first_instability(A0, A1, tau_max)
@@ -225,7 +227,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                     r = _polish_crossing(A0, A1, t_ex) if math.isfinite(t_ex) else None
                     w_c = r[1] if r is not None else math.nan
                     method = "resultant+exact"
-        status = "certified" if _checks_ok(checks) else "not_certified"
+        status = (Status.CERTIFIED if _checks_ok(checks) else Status.NOT_CERTIFIED).value
     return LagMargin(float(tau_max), float(w_c), status, method, float(kappa_1_s2), checks,
                      time.perf_counter() - t0)
 

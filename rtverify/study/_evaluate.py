@@ -136,7 +136,8 @@ def evaluate_chunk(chunk: Chunk,
     -------
     list of dict
         Result columns (``RESULT_COLUMNS``) plus ``key``. Rows whose controller could not be
-        built have status ``"unavailable"`` or ``"design_failed"`` and are never cached.
+        built have status ``"unavailable"`` or ``"design_failed"``, rows the simulator
+        refused ``"invalid"`` (the note says why); none of them is cached.
     """
     factory = default_controller_factory if controller_factory is None else controller_factory
     specs = chunk.specs
@@ -159,21 +160,47 @@ def evaluate_chunk(chunk: Chunk,
         if isinstance(ctrl, tuple):
             rows[i] = _nan_row(*ctrl)
             continue
-        scenarios.append(Scenario(ctrl, s.tau_m_s, s.label))
+        try:
+            scenarios.append(Scenario(ctrl, s.tau_m_s, s.label))
+        except (ValueError, TypeError) as exc:
+            rows[i] = _nan_row("invalid", f"{type(exc).__name__}: {exc}")
+            continue
         where.append(i)
     if scenarios:
         s0 = specs[where[0]]
-        params = StudyParams(robot=RobotParams(theta2_kg_m=s0.theta2_kg_m))
-        opt = SimulationOptions(t_end_s=s0.t_end_s, dt_s=s0.dt_s,
-                                t_metric_start_s=s0.t_metric_start_s)
-        with SIMULATION_LOCK:
-            res = simulate(scenarios, params, opt)
-        for j, i in enumerate(where):
+        try:
+            params = StudyParams(robot=RobotParams(theta2_kg_m=s0.theta2_kg_m))
+            opt = SimulationOptions(t_end_s=s0.t_end_s, dt_s=s0.dt_s,
+                                    t_metric_start_s=s0.t_metric_start_s)
+        except ValueError as exc:          # the whole chunk shares these: every row fails
+            for i in where:
+                rows[i] = _nan_row("invalid", f"{type(exc).__name__}: {exc}")
+            scenarios = []
+        results = []
+        try:
+            if scenarios:
+                with SIMULATION_LOCK:
+                    res = simulate(scenarios, params, opt)
+                results = [(res, j) for j in range(len(scenarios))]
+        except ValueError:
+            # one refused scenario (e.g. a drive lag needing too many steps) must not abort
+            # the others: simulate each alone (results are batch-independent, bit for bit)
+            results = []
+            for j, sc in enumerate(scenarios):
+                try:
+                    with SIMULATION_LOCK:
+                        results.append((simulate([sc], params, opt), 0))
+                except ValueError as exc:
+                    results.append((f"{type(exc).__name__}: {exc}", None))
+        for (res, j), i, sc in zip(results, where, scenarios):
+            if j is None:
+                rows[i] = _nan_row("invalid", res)
+                continue
             rows[i] = {
                 "status": str(res.status[j]), "stable": bool(res.stable[j]),
                 "diverged_at_s": float(res.diverged_at_s[j]),
                 "contact_lost": bool(res.contact_lost[j]),
-                "controller_order": int(scenarios[j].controller.order),
+                "controller_order": int(sc.controller.order),
                 "rms_position_m": float(res.rms_position_m[j]),
                 "rms_force_N": float(res.rms_force_N[j]),
                 "rms_position_euclid_m": float(res.rms_position_euclid_m[j]),

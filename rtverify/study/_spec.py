@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-from rtverify._validate import check_positive
+from rtverify._validate import check_finite, check_positive
+from rtverify.model import RobotParams
 
 __all__ = ["ScenarioSpec", "CONTROLLER_KINDS", "code_salt", "CACHE_SCHEMA", "source_files",
            "source_digest"]
@@ -208,10 +209,18 @@ class ScenarioSpec:
                 raise ValueError(f"option `{k}` must not be NaN")
             norm.append((k, v))
         object.__setattr__(self, "options", tuple(norm))
-        object.__setattr__(self, "theta2_kg_m", float(self.theta2_kg_m))
+        object.__setattr__(self, "theta2_kg_m", check_finite("theta2_kg_m", self.theta2_kg_m))
+        RobotParams(theta2_kg_m=self.theta2_kg_m)        # |θ2| < √(θ1 θ3), named in the error
         for name in ("t_end_s", "dt_s"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        object.__setattr__(self, "t_metric_start_s", float(self.t_metric_start_s))
+        t0 = check_finite("t_metric_start_s", self.t_metric_start_s)
+        if not 0 <= t0 < self.t_end_s:
+            raise ValueError(f"`t_metric_start_s` must be in [0, t_end_s) = [0, {self.t_end_s:g}) "
+                             f"s, got {self.t_metric_start_s!r}")
+        object.__setattr__(self, "t_metric_start_s", t0)
+        if self.dt_s > self.t_end_s:
+            raise ValueError(f"`dt_s` must be in (0, t_end_s] = (0, {self.t_end_s:g}] s, got "
+                             f"{self.dt_s!r}")
         if not self.label:
             object.__setattr__(self, "label", self.controller)
 
