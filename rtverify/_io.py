@@ -20,7 +20,24 @@ from pathlib import Path, PurePath
 import numpy as np
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "json_default", "to_jsonable",
-           "finite_or_none", "dumps"]
+           "finite_or_none", "dumps", "shipped_dir"]
+
+
+def shipped_dir(name: str) -> Path:
+    """Directory of files shipped with rtverify: ``"configs"`` or ``"paper"``.
+
+    From a source checkout (editable install or ``PYTHONPATH``) these are the repository's
+    ``experiments/configs`` and ``paper``; a wheel installs copies as package data under
+    ``rtverify/_shipped/`` (pyproject.toml), used when the repository is not there.
+    """
+    where = {"configs": ("experiments", "configs"), "paper": ("paper",)}
+    if name not in where:
+        raise ValueError(f"`name` must be one of {sorted(where)}, got {name!r}")
+    here = Path(__file__).resolve().parent
+    repo = here.parent.joinpath(*where[name])
+    if repo.is_dir():
+        return repo
+    return here / "_shipped" / name
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:

@@ -433,8 +433,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _safe_streams() -> None:
+    """Never crash on a non-UTF-8 terminal (LANG=C, PYTHONIOENCODING=ascii): characters the
+    stream cannot encode (µ, τ, ≤ in summaries and messages) are written as escapes."""
+    for stream in (sys.stdout, sys.stderr):
+        enc = (getattr(stream, "encoding", None) or "").lower().replace("-", "")
+        if enc not in ("utf8", "utf_8") and hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):     # a closed or non-reconfigurable stream
+                pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``rtverify`` command; returns the exit status."""
+    _safe_streams()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -8,10 +8,12 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from rtverify._io import shipped_dir
+
 __all__ = ["ReportBuild", "compile_report", "latexmk_available", "PAPER_DIR"]
 
-#: The repository's ``paper/`` directory (main.tex).
-PAPER_DIR = Path(__file__).resolve().parents[2] / "paper"
+#: The repository's ``paper/`` directory (main.tex), or its copy installed as package data.
+PAPER_DIR = shipped_dir("paper")
 
 
 @dataclass(frozen=True)

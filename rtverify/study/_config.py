@@ -46,13 +46,15 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from pydantic import model_validator
 from pydantic_core import PydanticCustomError
 
+from rtverify._io import shipped_dir
 from rtverify.study._spec import CONTROLLER_KINDS, ScenarioSpec
 
 __all__ = ["ConfigError", "StudyConfig", "SweepConfig", "ControllerConfig", "load_config",
            "parse_config", "CONFIG_DIR", "MAX_AXIS_VALUES", "MAX_SCENARIOS"]
 
-#: Directory of the shipped configurations (``experiments/configs`` of the repository).
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "experiments" / "configs"
+#: Directory of the shipped configurations (``experiments/configs`` of the repository, or
+#: its copy installed as package data).
+CONFIG_DIR = shipped_dir("configs")
 
 #: Largest number of values of one sweep axis (a grid is refused before it is built).
 MAX_AXIS_VALUES = 100_000
