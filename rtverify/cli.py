@@ -133,14 +133,16 @@ def cmd_simulate(args) -> int:
         opts["t_metric_start_s"] = 0.5 * args.t_end
     try:
         SimulationOptions(**opts)
-    except ValueError as exc:
-        raise UsageError(f"argument --dt: {exc}") from None
+    except ValueError as exc:     # blame what the user gave: --dt only if it was given
+        arg = "--dt" if args.dt is not None and "dt_s" in str(exc) else "--t-end"
+        raise UsageError(f"argument {arg}: {exc}") from None
     options = SimulationOptions(**opts)
     wall0 = time.perf_counter()
     try:
         res = simulate([Scenario(ctrl, args.tau_m, label=args.controller)], params, options)
     except ValueError as exc:     # a refused step count or controller realisation
-        arg = "--tau-m" if "tau_m_s" in str(exc) else "--dt" if "dt_s" in str(exc) else \
+        arg = "--tau-m" if "tau_m_s" in str(exc) else \
+            ("--dt" if args.dt is not None else "--t-end") if "dt_s" in str(exc) else \
             "--delta" if args.controller == "pd" else "--omega0"
         raise UsageError(f"argument {arg}: {exc}") from None
     row = res.row(0)

@@ -56,34 +56,4 @@ def test_layer_contract_fails_on_a_wrong_way_import(tmp_path):
     assert "0 kept, 2 broken" in out, out
 
 
-def test_lmi_tests_pass_without_rtverify(tmp_path):
-    """``lmi`` and its tests, copied alone, pass with every ``rtverify`` import blocked."""
-    shutil.copytree(ROOT / "lmi", tmp_path / "lmi", ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copytree(ROOT / "tests" / "lmi", tmp_path / "tests" / "lmi",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    (tmp_path / "tests" / "conftest.py").write_text(textwrap.dedent('''
-        import sys
-
-        from hypothesis import settings
-
-        settings.register_profile("rtverify", derandomize=True, deadline=None)
-        settings.load_profile("rtverify")
-
-
-        class _BlockRtverify:
-            def find_spec(self, name, path=None, target=None):
-                if name == "rtverify" or name.startswith("rtverify."):
-                    raise ImportError("rtverify is blocked: lmi must not need it")
-                return None
-
-
-        sys.meta_path.insert(0, _BlockRtverify())
-        for mod in [m for m in sys.modules if m == "rtverify" or m.startswith("rtverify.")]:
-            del sys.modules[mod]
-        '''))
-    env = dict(os.environ, PYTHONPATH=str(tmp_path))
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "--import-mode=importlib", "-x", "tests/lmi"],
-                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=1200)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert " passed" in proc.stdout and "error" not in proc.stdout.splitlines()[-1]
+# `lmi` installed alone passes its tests with rtverify blocked: tests/test_packaging.py.

@@ -16,7 +16,7 @@ def _run(*args, cwd=None):
     (["simulate", "--controller", "pd", "--omega0", "1e-300", "--tau-m", "0.0025"], "--omega0"),
     (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "1e-12"], "--tau-m"),
     (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025", "--t-end",
-      "1e9"], "--dt"),
+      "1e9"], "--t-end"),
     (["design", "--controller", "pd", "--omega0", "400", "--delta", "inf"], "--delta"),
     (["certify", "--controller", "hinf", "--omega0", "400", "--delta", "1e6"], "--delta"),
     (["limit", "--controller", "h2", "--tau-m", "0.0025", "--delta", "1e6"], "--delta"),
