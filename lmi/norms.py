@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from . import _scaling
+from .bisection import bisect_boundary
 from .certificate import DEFAULT_MARGIN, Certificate, LmiConstraint, make_certificate
 from .plant import as_statespace
 from ._solver import solve as _solve
@@ -761,13 +762,7 @@ def _tightest_t(data, P, t0, margin, rtol, lower=None):
         lo, hi = (lower if lower is not None and lower < base else base), base
         if _brl_ok(data, P, lo, margin):
             return lo
-        while hi - lo > 0.25 * tol * hi:
-            mid = 0.5 * (lo + hi)
-            if _brl_ok(data, P, mid, margin):
-                hi = mid
-            else:
-                lo = mid
-        return hi
+        return _bisect_t(data, P, margin, lo, hi, tol)
     lo, hi, step = base, None, tol
     for _ in range(60):
         cand = base * (1 + step)
@@ -777,13 +772,13 @@ def _tightest_t(data, P, t0, margin, rtol, lower=None):
         lo, step = cand, step * 4
     if hi is None:
         return base  # not certifiable with this P; the re-check will say so
-    while hi - lo > 0.25 * tol * hi:
-        mid = 0.5 * (lo + hi)
-        if _brl_ok(data, P, mid, margin):
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return _bisect_t(data, P, margin, lo, hi, tol)
+
+
+def _bisect_t(data, P, margin, lo, hi, tol):
+    """The passing end of the bracket [lo (fails), hi (passes)] bisected to 0.25·tol."""
+    return bisect_boundary(lambda t: not _brl_ok(data, P, t, margin), lo, hi,
+                           rtol=0.25 * tol).hi
 
 
 def hinf_norm(sys, *, method: str = "lmi", rtol: float = 1e-7, solver_options=None,

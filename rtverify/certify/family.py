@@ -35,7 +35,7 @@ import numpy as np
 from rtverify.controller import ForceController
 
 __all__ = ["FamilyMember", "family", "truth_unstable", "RandomController",
-           "random_controllers", "true_lag_margin", "true_nominal_stable", "loop_coefficients_mp",
+           "random_controllers", "random_controller", "true_lag_margin", "true_nominal_stable", "loop_coefficients_mp",
            "audit_interval", "audit_margin"]
 
 KINDS = ("stable", "trap_slow_rhp_zero", "trap_tau_end")
@@ -156,44 +156,49 @@ def random_controllers(n: int, seed: int = 0) -> list[RandomController]:
     seed : int
         Seed of ``numpy.random.default_rng``; member ``i`` depends only on (seed, i).
     """
-    import control as ct
-
     if not (isinstance(n, int) and n >= 1):
         raise ValueError(f"`n` must be an int >= 1, got {n!r}")
-    out = []
-    for i in range(n):
-        rng = np.random.default_rng([seed, i])
-        order = int(rng.integers(1, 7))
-        w0 = float(10 ** rng.uniform(np.log10(50.0), 3.0))
-        delta = float(10 ** rng.uniform(3.0, 7.0))
-        kp, kd = w0 * w0, 2.0 * w0
-        num = np.polyadd(np.polymul([kp], [1.0, delta]), [kd * delta, 0.0])
-        den = np.array([1.0, delta])
-        sections = []
-        left = order - 1
-        while left > 0:
-            if left >= 2 and rng.uniform() < 0.3:
-                wf, zeta = w0 * float(10 ** rng.uniform(0.0, np.log10(50.0))), float(rng.uniform(0.2, 1.0))
-                num = np.polymul(num, [wf * wf])
-                den = np.polymul(den, [1.0, 2 * zeta * wf, wf * wf])
-                sections.append(("lowpass", wf, zeta))
-                left -= 2
-            else:
-                z, p = (w0 * float(10 ** rng.uniform(np.log10(0.03), np.log10(20.0)))
-                        for _ in range(2))
-                num = np.polymul(num, [p / z, p])
-                den = np.polymul(den, [1.0, p])
-                sections.append(("leadlag", z, p))
-                left -= 1
-        ss = ct.ss(ct.tf(num, den))
-        A, B, C, D = np.asarray(ss.A), np.asarray(ss.B).ravel(), np.asarray(ss.C).ravel(), \
-            float(np.asarray(ss.D).reshape(-1)[0])
-        Q, _ = np.linalg.qr(rng.normal(size=(order, order)))
-        T = Q @ np.diag(10 ** rng.uniform(-2.0, 2.0, order))
-        Ti = np.linalg.inv(T)
-        K = ForceController(T @ A @ Ti, T @ B, C @ Ti, D, 0.0, f"random[{seed}:{i}]")
-        out.append(RandomController(K, i, w0, delta, tuple(sections), float(np.linalg.cond(T))))
-    return out
+    return [random_controller(seed, i) for i in range(n)]
+
+
+def random_controller(seed: int, index: int) -> RandomController:
+    """Member ``index`` of :func:`random_controllers` with this ``seed`` (built alone)."""
+    import control as ct
+
+    i = int(index)
+    if i < 0:
+        raise ValueError(f"`index` must be >= 0, got {index!r}")
+    rng = np.random.default_rng([seed, i])
+    order = int(rng.integers(1, 7))
+    w0 = float(10 ** rng.uniform(np.log10(50.0), 3.0))
+    delta = float(10 ** rng.uniform(3.0, 7.0))
+    kp, kd = w0 * w0, 2.0 * w0
+    num = np.polyadd(np.polymul([kp], [1.0, delta]), [kd * delta, 0.0])
+    den = np.array([1.0, delta])
+    sections = []
+    left = order - 1
+    while left > 0:
+        if left >= 2 and rng.uniform() < 0.3:
+            wf, zeta = w0 * float(10 ** rng.uniform(0.0, np.log10(50.0))), float(rng.uniform(0.2, 1.0))
+            num = np.polymul(num, [wf * wf])
+            den = np.polymul(den, [1.0, 2 * zeta * wf, wf * wf])
+            sections.append(("lowpass", wf, zeta))
+            left -= 2
+        else:
+            z, p = (w0 * float(10 ** rng.uniform(np.log10(0.03), np.log10(20.0)))
+                    for _ in range(2))
+            num = np.polymul(num, [p / z, p])
+            den = np.polymul(den, [1.0, p])
+            sections.append(("leadlag", z, p))
+            left -= 1
+    ss = ct.ss(ct.tf(num, den))
+    A, B, C, D = np.asarray(ss.A), np.asarray(ss.B).ravel(), np.asarray(ss.C).ravel(), \
+        float(np.asarray(ss.D).reshape(-1)[0])
+    Q, _ = np.linalg.qr(rng.normal(size=(order, order)))
+    T = Q @ np.diag(10 ** rng.uniform(-2.0, 2.0, order))
+    Ti = np.linalg.inv(T)
+    K = ForceController(T @ A @ Ti, T @ B, C @ Ti, D, 0.0, f"random[{seed}:{i}]")
+    return RandomController(K, i, w0, delta, tuple(sections), float(np.linalg.cond(T)))
 
 
 def loop_coefficients_mp(controller: ForceController, kappa_1_s2: float, *, dps: int = 50):

@@ -156,3 +156,20 @@ def test_infinite_margin_is_proved_on_the_interval_or_refused(monkeypatch):
     w, _, _ = margin_over_kappa(K, (1e5, K1))
     assert w.status == "certified" and math.isinf(w.tau_max_s)
     assert w.checks["kappa_interval_certified"]
+
+
+def test_ci_subset_agrees_with_the_committed_full_audit(records):
+    """docs/data/audit.json (experiments/audit.py, all members) was written by this code:
+    the members re-run here have the same status and false-certificate flag there."""
+    import json
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[3] / "docs" / "data" / "audit.json"
+    m = json.loads(path.read_text())["margins"]
+    assert m["summary"]["seed"] == SEED
+    rows = {r[0]: dict(zip(m["row_columns"], r)) for r in m["rows"]}
+    common = [r for r in records if r["index"] in rows]
+    assert len(common) >= 0.9 * len(records)
+    for r in common:
+        f = rows[r["index"]]
+        assert (f["order"], f["status"], bool(f["false_certificate"])) == \
+            (r["order"], r["status"], r["false_certificate"]), r["index"]
