@@ -16,7 +16,9 @@ Schema (every key optional unless marked; units in the names)::
                              delta_rad_s = AXIS            (overrides PD controllers' option)
                              m1 = AXIS, m3 = AXIS          (override H∞/H2 weight orders)
     [time_response]          controllers = [...], omega0_rad_s, tau_m_s, record_stride
-    [certify]                controllers = [...], omega0_rad_s = AXIS
+    [certify]                controllers = [...], omega0_rad_s = AXIS,
+                             limit_routes = ["analytic", "lmi", "floquet"]
+                             (ω0 limits at τ_m = 1/400 s; default ["analytic"])
 
 An AXIS is a number, a list of numbers, ``{start, stop, step}`` (stop included when on
 the grid), ``{start, stop, num}`` (linspace) or, for ``tau_m_s``, ``{reciprocal = [...]}``
@@ -55,6 +57,10 @@ __all__ = ["ConfigError", "StudyConfig", "SweepConfig", "ControllerConfig", "loa
 #: Directory of the shipped configurations (``experiments/configs`` of the repository, or
 #: its copy installed as package data).
 CONFIG_DIR = shipped_dir("configs")
+
+#: ω0-limit routes of the [certify] section (rtverify.certify): frozen-configuration analytic,
+#: LMI (τ_m interval and rate-bounded configuration variation), Floquet (periodic orbit).
+LIMIT_ROUTES = ("analytic", "lmi", "floquet")
 
 #: Largest number of values of one sweep axis (a grid is refused before it is built).
 MAX_AXIS_VALUES = 100_000
@@ -407,9 +413,17 @@ class _TimeResponseTable(_Table):
     record_stride: _PosInt = 10
 
 
+def _limit_routes(v):
+    if (not isinstance(v, list) or not v or not all(isinstance(r, str) for r in v)
+            or not set(v) <= set(LIMIT_ROUTES) or "analytic" not in v):
+        _fail(f"a list of {list(LIMIT_ROUTES)} containing 'analytic'", v)
+    return tuple(r for r in LIMIT_ROUTES if r in v)
+
+
 class _CertifyTable(_Table):
     controllers: _Names
     omega0_rad_s: _Axis
+    limit_routes: Annotated[tuple, BeforeValidator(_limit_routes)] = ("analytic",)
 
 
 class _StudyFile(_Table):
@@ -582,7 +596,8 @@ def parse_config(raw: dict, *, source: str = "<config>") -> StudyConfig:
               "tau_m_s": t.tau_m_s, "record_stride": t.record_stride}
     cert = None
     if doc.certify is not None:
-        cert = {"controllers": doc.certify.controllers, "omega0_rad_s": doc.certify.omega0_rad_s}
+        cert = {"controllers": doc.certify.controllers, "omega0_rad_s": doc.certify.omega0_rad_s,
+                "limit_routes": doc.certify.limit_routes}
     return StudyConfig(source=src, name=doc.study.name or Path(src).stem,
                        description=doc.study.description or "", simulation=sim,
                        chunk_size=doc.run.chunk_size, controllers=controllers,
