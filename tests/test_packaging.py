@@ -74,11 +74,12 @@ def test_wheel_install_finds_configs_and_report_template(installed, tmp_path):
         from rtverify.study import CONFIG_DIR, load_config
         from rtverify.report._compile import PAPER_DIR
         cfg = load_config("paper")
-        print(len(cfg.all_specs()), (PAPER_DIR / "main.tex").is_file(), CONFIG_DIR.name)
+        print(len(cfg.all_specs()), (PAPER_DIR / "main.tex").is_file(), CONFIG_DIR.name,
+              (PAPER_DIR / "refute" / "refute_summary.json").is_file())
         """, tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
-    n, has_tex, cfg_dir = r.stdout.split()
-    assert int(n) > 0 and has_tex == "True" and cfg_dir == "configs"
+    n, has_tex, cfg_dir, has_refute = r.stdout.split()
+    assert int(n) > 0 and has_tex == has_refute == "True" and cfg_dir == "configs"
 
 
 def test_lmi_wheel_alone_installs_and_its_tests_pass(tmp_path):
