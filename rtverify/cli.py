@@ -236,8 +236,9 @@ def cmd_simulate(args) -> int:
         opts["t_metric_start_s"] = 0.5 * args.t_end
     try:
         SimulationOptions(**opts)
-    except ValueError as exc:
-        raise UsageError(f"argument --dt: {exc}") from None
+    except ValueError as exc:     # blame what the user gave: --dt only if it was given
+        arg = "--dt" if args.dt is not None and "dt_s" in str(exc) else "--t-end"
+        raise UsageError(f"argument {arg}: {exc}") from None
     options = SimulationOptions(**opts)
     cond = _conditions(args)
     wall0 = time.perf_counter()
@@ -246,7 +247,8 @@ def cmd_simulate(args) -> int:
                        params, options)
     except ValueError as exc:     # a refused step count or controller realisation
         msg = str(exc)
-        arg = "--tau-m" if "tau_m_s" in msg else "--dt" if "dt_s" in msg else \
+        arg = "--tau-m" if "tau_m_s" in msg else \
+            ("--dt" if args.dt is not None else "--t-end") if "dt_s" in msg else \
             "--noise-std" if "noise" in msg else \
             _condition_option(msg) if any(f"`{k}" in msg for k in _CONDITION_OPTIONS) else \
             "--delta" if args.controller == "pd" else "--omega0"
@@ -558,8 +560,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _safe_streams() -> None:
+    """Never crash on a non-UTF-8 terminal (LANG=C, PYTHONIOENCODING=ascii): characters the
+    stream cannot encode (µ, τ, ≤ in summaries and messages) are written as escapes."""
+    for stream in (sys.stdout, sys.stderr):
+        enc = (getattr(stream, "encoding", None) or "").lower().replace("-", "")
+        if enc not in ("utf8", "utf_8") and hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):     # a closed or non-reconfigurable stream
+                pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``rtverify`` command; returns the exit status."""
+    _safe_streams()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

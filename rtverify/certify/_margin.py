@@ -39,6 +39,7 @@ from rtverify.certify._interval import (LagIntervalCertificate,  # noqa: F401
                                         interval_certificate_over_kappa,
                                         lag_interval_certificate)
 from rtverify.controller import ForceController, as_force_controller
+from rtverify.status import Status
 
 __all__ = [
     "LagMargin", "controller_polynomials", "loop_polynomials", "lag_margin",
@@ -60,8 +61,9 @@ class LagMargin:
     crossing_rad_s : float
         Frequency ω of the imaginary-axis crossing at τ_max (rad/s), NaN if none.
     status : str
-        ``"certified"`` (exact checks passed), ``"not_certified"`` (float result only, or an
-        exact check failed / was degenerate), ``"unstable_nominal"`` (p0 not Hurwitz).
+        A value of :data:`rtverify.status.MARGIN_STATUSES`: ``"certified"`` (exact checks
+        passed), ``"not_certified"`` (float result only, or an exact check failed / was
+        degenerate), ``"unstable_nominal"`` (p0 not Hurwitz).
     method : str
         ``"crossing"``, ``"crossing+exact"`` or ``"closed_form"``.
     kappa_1_s2 : float
@@ -110,6 +112,38 @@ def _fast_float_crossing(controller, kappa, lag, A0, A1, rel=1e-3):
     return None
 
 
+#: τ grid (s) of the float safety scan: 8 points per decade from 10⁻⁷ s to 10 s.
+_SCAN_TAUS_S = np.logspace(-7.0, 1.0, 65)
+
+
+def _scan_first_instability(A0, A1, tau_claim):
+    """Float safety net of the crossing routes: the loop's eigenvalues on ``_SCAN_TAUS_S``
+    below ``tau_claim`` (all of it when the claim is ∞). If some grid τ is unstable, the
+    first stable→unstable step is bisected (40 halvings) and its upper end returned (a τ at
+    which the loop is unstable, so the claim was too large); None when the scan agrees."""
+    prev = 0.0
+    for t in _SCAN_TAUS_S:
+        if not t < tau_claim * (1 - 1e-6):
+            break
+        try:
+            unstable = _max_re(A0, A1, float(t)) >= 0
+        except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+            continue
+        if unstable:
+            lo, hi = prev, float(t)
+            for _ in range(40):
+                mid = 0.5 * (lo + hi) if lo > 0 else hi / 2
+                if _max_re(A0, A1, mid) >= 0:
+                    hi = mid
+                else:
+                    lo = mid
+                if lo > 0 and hi - lo <= 1e-12 * hi:
+                    break
+            return hi
+        prev = float(t)
+    return None
+
+
 def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                lag_on_force_compensation: bool = True, certify: bool = True,
                rel_gap: float = 1e-6) -> LagMargin:
@@ -124,7 +158,14 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     lag_on_force_compensation : bool
         Include the lagged measured-force compensation (evaluation model: True).
     certify : bool
-        Run the exact rational checks (tens of ms); False gives the float result only.
+        Run the exact rational checks (tens of ms). False gives the float result only:
+        its status is always ``not_certified`` (the flag that it is unproved); the crossing
+        routes are cross-checked by an eigenvalue scan of 65 τ from 10⁻⁷ to 10 s, and a
+        scan point that is unstable below the crossing result replaces it
+        (``checks["float_scan"] == "corrected"``, method ``crossing+scan``). With
+        ``certify=True`` the exact checks decide; when the float crossing fails them, the
+        first root of the exact τ-resultant is used and the float value is recorded in
+        ``checks["float_tau_max_s"]`` (method ``resultant+exact``).
     rel_gap : float
         Relative distance of τ_lo, τ_hi from τ_max for the exact Routh checks.
 
@@ -145,7 +186,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
         data = _exact_data(controller, kappa_1_s2, lag)
         nominal_ok = routh_unstable_count(data[0](Fraction(0))) == 0
     if not nominal_ok:
-        return LagMargin(0.0, math.nan, "unstable_nominal",
+        return LagMargin(0.0, math.nan, Status.UNSTABLE_NOMINAL.value,
                          "crossing+exact" if certify else "crossing", float(kappa_1_s2),
                          {"nominal_stable": False}, time.perf_counter() - t0)
     A0, A1 = _loop_affine(controller, kappa_1_s2, lag)
@@ -158,8 +199,19 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
         if cr:
             tau_max, w_c = _refine_crossing(controller, kappa_1_s2, lag, tau_max, w_c)
     method = "crossing"
-    status = "not_certified"
+    status = Status.NOT_CERTIFIED.value
     checks: dict = {}
+    if not certify:
+        tau_scan = _scan_first_instability(A0, A1, tau_max)
+        if tau_scan is not None:
+            checks["crossing_tau_max_s"] = tau_max       # the crossing route missed it
+            checks["float_scan"] = "corrected"
+            r = _polish_crossing(A0, A1, tau_scan)
+            tau_max, w_c = (r if r is not None and r[0] <= tau_scan * (1 + 1e-6)
+                            else (tau_scan, math.nan))
+            method = "crossing+scan"
+        else:
+            checks["float_scan"] = "agrees"
     if certify:
         method = "crossing+exact"
         checks = _exact_check(controller, kappa_1_s2, lag, tau_max, rel_gap, data=data)
@@ -175,7 +227,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                     r = _polish_crossing(A0, A1, t_ex) if math.isfinite(t_ex) else None
                     w_c = r[1] if r is not None else math.nan
                     method = "resultant+exact"
-        status = "certified" if _checks_ok(checks) else "not_certified"
+        status = (Status.CERTIFIED if _checks_ok(checks) else Status.NOT_CERTIFIED).value
     return LagMargin(float(tau_max), float(w_c), status, method, float(kappa_1_s2), checks,
                      time.perf_counter() - t0)
 
@@ -267,10 +319,31 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
             k_best = float(res.x)
     worst = lag_margin(controller, k_best, lag_on_force_compensation=lag_on_force_compensation,
                        certify=certify)
-    if certify and worst.status == "certified" and math.isfinite(worst.tau_max_s) and k1 > k0:
-        worst = _certify_over_interval(controller, worst, (k0, k1), lag_on_force_compensation,
-                                       tm)
+    if certify and worst.status == "certified" and k1 > k0:
+        if math.isfinite(worst.tau_max_s):
+            worst = _certify_over_interval(controller, worst, (k0, k1),
+                                           lag_on_force_compensation, tm)
+        else:
+            worst = _certify_infinite_over_interval(controller, worst, (k0, k1),
+                                                    lag_on_force_compensation)
     return worst, kap, taus
+
+
+def _certify_infinite_over_interval(controller, worst, kappa_interval, lag):
+    """An infinite margin at the float-worst κ is a claim about one κ only; prove it on the
+    whole interval (``_edge.infinite_margin_certificate``) or refuse it (``not_certified``)."""
+    from dataclasses import replace
+
+    from rtverify.certify._edge import infinite_margin_certificate
+
+    cert = infinite_margin_certificate(controller, kappa_interval, lag_on_force_compensation=lag)
+    checks = dict(worst.checks, kappa_interval_certified=cert["certified"],
+                  kappa_interval_1_s2=tuple(kappa_interval))
+    if cert["certified"]:
+        return replace(worst, checks=checks)
+    checks["reason"] = ("an infinite margin was found at the sampled configurations but could "
+                        "not be proved on the whole kappa interval (resultant sign test)")
+    return replace(worst, status="not_certified", checks=checks)
 
 
 def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
