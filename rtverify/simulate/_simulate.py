@@ -16,6 +16,7 @@ from rtverify.model import EvaluationConditions, StudyParams, inverse_kinematics
 from rtverify.simulate._discrete import discretise
 from rtverify.simulate._integrator import HermiteStepper
 from rtverify.simulate._kernel import run_batch
+from rtverify.simulate._kernel_paper import run_batch_paper
 from rtverify.status import BOUNDED_STATUSES, Status
 
 __all__ = ["Scenario", "SimulationOptions", "SimulationResult", "simulate", "initial_state"]
@@ -510,6 +511,17 @@ def _run(scenarios, params, opt, h, n_steps, stride):
         "sat_count": np.zeros((N, 2), dtype=np.int64), "noise_acc": np.zeros((N, 2)),
         "twin_diverged_at": np.full(N, np.nan),
     }
+    if all(s.conditions.is_default for s in scenarios):   # the paper's model: its own kernel
+        run_batch_paper(P[0], n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h, C, D,
+                        Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m,
+                        opt.max_force_error_N, opt.settle_N, stride, out["rec_et"],
+                        out["rec_eF"], out["rec_x"], out["rec_tau"], out["metrics"],
+                        out["diverged_at"], out["contact_lost"], out["final"],
+                        out["deviation"], out["late_dev"], out["ext_diverged"])
+        out["rec_eFm"][:] = out["rec_eF"]
+        out["period"] = period
+        out["n_metric0"] = n_metric0
+        return out
     run_batch(P, n_steps, n_ext, h, n_metric0, q, Phi_f, G_f, Phi_h, G_h,
               C, D, Dd, has_lag, inv_tau, rate, Z0, y_init, opt.max_position_error_m,
               opt.max_force_error_N, opt.settle_N, stride, out["rec_et"], out["rec_eF"],
