@@ -22,6 +22,10 @@ certify_loop, LoopCertificate
     rate-bounded Lyapunov LMI (lmi.box_parameter_stability, exact re-check).
 frozen_box_certificate, triangle_margin_certificate
     Exact frozen certificates on the kappa continuum (edge theorem).
+frozen_stiffness_certificate, margin_over_stiffness, StiffnessBoxCertificate,
+kappa_range_at_stiffness, hull_hurwitz
+    Uncertain environment stiffness: exact frozen certificates and lag margins over
+    tau_m x K_e x configuration (the law keeps the nominal K_e; vertex-hull edge test).
 load_controller_file
     Bring your own controller: a JSON file {"A","B","C","D"} (validated).
 robust_stability_lmi, LmiStability, lmi_library_crosscheck
@@ -49,6 +53,9 @@ from rtverify.certify._margin import (LagIntervalCertificate, LagMargin, control
                                       routh_unstable_count)
 from rtverify.certify._lmi import LmiStability, lmi_library_crosscheck, robust_stability_lmi
 from rtverify.certify._edge import FrozenBoxCertificate, frozen_box_certificate, triangle_margin_certificate
+from rtverify.certify._stiffness import (StiffnessBoxCertificate, frozen_stiffness_certificate,
+                                         hull_hurwitz, kappa_range_at_stiffness,
+                                         margin_over_stiffness)
 from rtverify.certify._decide import DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop
 from rtverify.certify._coerce import load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
@@ -61,6 +68,8 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD
 __all__ = [
     "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "frozen_box_certificate",
     "FrozenBoxCertificate", "triangle_margin_certificate", "load_controller_file",
+    "frozen_stiffness_certificate", "margin_over_stiffness", "StiffnessBoxCertificate",
+    "kappa_range_at_stiffness", "hull_hurwitz",
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",

@@ -60,9 +60,12 @@ class LoopCertificate:
     routes : dict
         Per route: ``status`` and details.
     witness : dict or None
-        For ``unstable``: ``tau_m_s``, ``kappa_1_s2``, ``rhp_roots`` (exact Routh count).
+        For ``unstable``: ``tau_m_s``, ``kappa_1_s2``, ``rhp_roots`` (exact Routh count) and,
+        with a stiffness range, ``stiffness_N_per_m``.
     reason : str
     wall_s : float
+    stiffness_range_N_per_m : (float, float) or None
+        True-stiffness range covered (None: the nominal K_e only).
     """
 
     status: str
@@ -75,6 +78,7 @@ class LoopCertificate:
     witness: dict | None = None
     reason: str = ""
     wall_s: float = 0.0
+    stiffness_range_N_per_m: tuple | None = None
 
     @property
     def certified(self) -> bool:
@@ -88,7 +92,9 @@ class LoopCertificate:
                             "kappa_rate_1_s3": self.kappa_rate_1_s3, "tau_max_s": self.tau_max_s,
                             "tau_max_status": self.tau_max_status, "routes": self.routes,
                             "witness": self.witness, "reason": self.reason,
-                            "wall_s": self.wall_s}, nonfinite_to_none=True)
+                            "wall_s": self.wall_s,
+                            "stiffness_range_N_per_m": self.stiffness_range_N_per_m},
+                           nonfinite_to_none=True)
 
 
 def _lyapunov_data(controller, kappa_interval, theta_mid, Ke):
@@ -139,7 +145,8 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa):
 def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RANGE_S, *,
                  kappa_interval_1_s2: tuple[float, float] | None = None,
                  kappa_rate_1_s3: float | None = None, stiffness_N_per_m: float = 1.0e6,
-                 use_sdpa: bool = True, lyapunov: bool = True) -> LoopCertificate:
+                 use_sdpa: bool = True, lyapunov: bool = True,
+                 stiffness_range_N_per_m: tuple[float, float] | None = None) -> LoopCertificate:
     """Decide robust stability of a force controller's loop over τ_m and all configurations.
 
     Parameters
@@ -159,6 +166,14 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     lyapunov : bool
         Run the rate-bounded Lyapunov route (False: frozen route only; the answer is then
         at best ``not_certified``, since time variation is not covered).
+    stiffness_range_N_per_m : (float, float), optional
+        True surface stiffness range [K_lo, K_hi] (N/m); the law keeps dividing by the
+        nominal ``stiffness_N_per_m``. The frozen route becomes
+        ``frozen_stiffness_certificate`` (exact, τ_m × K_e × κ'), the margin
+        ``margin_over_stiffness``; κ' ranges are those of each true K_e. The rate-bounded
+        Lyapunov route is affine in (1/τ_m, κ') and runs only for a single K_e
+        (lo = hi, the controller scaled by K_e/K_e,nom in floating point); for a proper range
+        the answer is at best ``not_certified`` (time variation of κ' not covered).
 
     Returns
     -------
@@ -178,6 +193,10 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     rate = kappa_rate_bound() if kappa_rate_1_s3 is None else float(kappa_rate_1_s3)
     if not (math.isfinite(rate) and rate >= 0):
         raise ValueError(f"`kappa_rate_1_s3` must be finite and >= 0 (1/s^3), got {rate!r}")
+    if stiffness_range_N_per_m is not None:
+        return _certify_stiffness_range(controller, (lo, hi), stiffness_range_N_per_m,
+                                        kappa_interval_1_s2, rate, stiffness_N_per_m,
+                                        use_sdpa, lyapunov, t0)
     frozen = frozen_box_certificate(controller, (lo, hi), kap)
     routes = {"frozen_edge": {"status": frozen.status, "reason": frozen.reason,
                               "proves": "every frozen (tau_m, kappa) in the box (exact)",
@@ -213,4 +232,55 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     else:
         reason = "frozen route undecided: " + frozen.reason
     return LoopCertificate("not_certified", routes=routes, reason=reason,
+                           wall_s=time.perf_counter() - t0, **common)
+
+
+def _certify_stiffness_range(controller, tau_range, stiffness_range, kappa_interval, rate, K_nom,
+                             use_sdpa, lyapunov, t0):
+    """``certify_loop`` over τ_m × K_e × configurations (see its ``stiffness_range_N_per_m``)."""
+    from rtverify.certify._margin import scaled_controller
+    from rtverify.certify._stiffness import (_check_stiffness_range, frozen_stiffness_certificate,
+                                             kappa_range_at_stiffness, margin_over_stiffness,
+                                             stiffness_ratio)
+
+    K_lo, K_hi = _check_stiffness_range(stiffness_range)
+    if kappa_interval is not None:
+        raise ValueError("`kappa_interval_1_s2` cannot be combined with "
+                         "`stiffness_range_N_per_m` (the kappa range follows from each K_e)")
+    k_lo = kappa_range_at_stiffness(K_lo)
+    k_hi = kappa_range_at_stiffness(K_hi)
+    kap = (min(k_lo[0], k_hi[0]), max(k_lo[1], k_hi[1]))
+    frozen = frozen_stiffness_certificate(controller, tau_range, (K_lo, K_hi),
+                                          nominal_stiffness_N_per_m=K_nom)
+    routes = {"frozen_edge": {"status": frozen.status, "reason": frozen.reason,
+                              "proves": "every frozen (tau_m, K_e, kappa) in the box (exact, "
+                                        "vertex hull of the multilinear family)",
+                              "pieces": len(frozen.pieces), "wall_s": frozen.wall_s}}
+    worst, _, _ = margin_over_stiffness(controller, (K_lo, K_hi), nominal_stiffness_N_per_m=K_nom)
+    tau_max = worst.tau_max_s if worst.status != "unstable_nominal" else math.nan
+    common = dict(tau_m_range_s=tuple(tau_range), kappa_range_1_s2=kap, kappa_rate_1_s3=rate,
+                  tau_max_s=float(tau_max), tau_max_status=worst.status,
+                  stiffness_range_N_per_m=(K_lo, K_hi))
+    if frozen.status == "unstable":
+        return LoopCertificate("unstable", routes=routes, witness=frozen.witness,
+                               reason=frozen.reason, wall_s=time.perf_counter() - t0, **common)
+    frozen_txt = ("frozen-stable on the whole (tau_m, K_e, kappa) box (exact)" if frozen.certified
+                  else "frozen route undecided: " + frozen.reason)
+    if not lyapunov or K_hi > K_lo:
+        why = ("rate-bounded Lyapunov route not run" if not lyapunov else
+               "the rate-bounded Lyapunov route does not cover a K_e range (the loop is "
+               "multilinear in 1/tau_m and K_e), so time-varying configurations are not "
+               "covered")
+        routes["lmi_rate"] = {"status": "not_run", "reason": why}
+        return LoopCertificate("not_certified", routes=routes, reason=f"{frozen_txt}; {why}",
+                               wall_s=time.perf_counter() - t0, **common)
+    scaled = scaled_controller(controller, stiffness_ratio(K_lo, K_nom))
+    lmi_r = _lmi_route(scaled, tau_range, k_lo, rate, K_nom, use_sdpa)
+    lmi_r["note"] = "controller scaled by K_e/K_e,nom in floating point"
+    routes["lmi_rate"] = lmi_r
+    if lmi_r["status"] == "certified":
+        return LoopCertificate("certified", routes=routes, wall_s=time.perf_counter() - t0,
+                               **common)
+    return LoopCertificate("not_certified", routes=routes,
+                           reason=f"{frozen_txt}; the rate-bounded Lyapunov LMI did not certify",
                            wall_s=time.perf_counter() - t0, **common)

@@ -51,13 +51,15 @@ def _coeffs_desc(poly, deg):
     return [Fraction(0)] * (deg + 1 - len(c)) + c
 
 
-def loop_parameter_polynomials(controller: ForceController, *, lag_on_force_compensation: bool = True):
+def loop_parameter_polynomials(controller: ForceController, *, lag_on_force_compensation: bool = True,
+                               stiffness_ratio=1):
     """Exact coefficient lists (highest power first, common degree) of p0, p1, p2.
 
-    p(s; τ, κ) = p0 + τ p1 + τκ p2 (``p2 = 0`` without the lagged force compensation).
+    p(s; τ, κ) = p0 + τ p1 + τκ p2 (``p2 = 0`` without the lagged force compensation);
+    with ``stiffness_ratio`` r (exact rational) p0 = s² d_K + r n_K (``_stiffness``).
     """
-    p0, p1 = _exact_polys(controller, 0.0, lag=True)
-    _, p1k = _exact_polys(controller, 1.0, lag=True)
+    p0, p1 = _exact_polys(controller, 0.0, lag=True, gain=stiffness_ratio)
+    _, p1k = _exact_polys(controller, 1.0, lag=True, gain=stiffness_ratio)
     deg = max(p0.degree(), p1.degree(), p1k.degree())
     c0, c1, c1k = (_coeffs_desc(p, deg) for p in (p0, p1, p1k))
     c2 = [b - a for a, b in zip(c1, c1k)]
@@ -280,7 +282,8 @@ def frozen_box_certificate(controller: ForceController, tau_interval_s: tuple[fl
 
 def triangle_margin_certificate(controller: ForceController, tau_lo_s: float,
                                 kappa_interval_1_s2: tuple[float, float], *,
-                                lag_on_force_compensation: bool = True) -> dict:
+                                lag_on_force_compensation: bool = True,
+                                stiffness_ratio=1) -> dict:
     """Exact proof that the frozen loop is Hurwitz for every τ ∈ [0, τ_lo] and κ' in the interval.
 
     The set {(τ, τκ)} is a triangle with apex τ = 0 (where p = p0 and the degree drops).
@@ -289,6 +292,9 @@ def triangle_margin_certificate(controller: ForceController, tau_lo_s: float,
     side τ = τ_lo (:func:`segment_crossing_free`) nor on the two κ sides for τ ∈ (0, τ_lo]
     (Sturm count of the τ-resultant); for τ > 0 the degree is constant, so by zero exclusion
     no root crosses anywhere inside.
+
+    ``stiffness_ratio`` r = K_e/K_e,nom (exact rational): the loop of r·K(s), κ' that of
+    the true stiffness.
 
     Returns
     -------
@@ -299,7 +305,8 @@ def triangle_margin_certificate(controller: ForceController, tau_lo_s: float,
     if not (math.isfinite(tau_lo_s) and tau_lo_s > 0):
         raise ValueError(f"`tau_lo_s` must be finite and > 0, got {tau_lo_s!r}")
     lag = lag_on_force_compensation
-    c0, c1, c2 = loop_parameter_polynomials(controller, lag_on_force_compensation=lag)
+    c0, c1, c2 = loop_parameter_polynomials(controller, lag_on_force_compensation=lag,
+                                            stiffness_ratio=stiffness_ratio)
     T, Ka, Kb = Fraction(tau_lo_s), Fraction(ka), Fraction(kb)
     checks = {"nominal_stable": routh_unstable_count(c0) == 0,
               "stable_at_corner": routh_unstable_count(

@@ -18,7 +18,13 @@ __all__: list[str] = []
 
 
 # ----------------------------------------------------------------------------- exact checks
-def _exact_polys(controller: ForceController, kappa: float, lag: bool):
+def _exact_polys(controller: ForceController, kappa: float, lag: bool, gain=1):
+    """Exact p0 = s² d_K + g n_K and p1 = (s³ + κ s) d_K (sympy Poly in s).
+
+    ``gain`` g (a rational, default 1) is the stiffness ratio K_e/K_e,nom: the true contact
+    stiffness scales the force error the controller sees, while the law divides by the
+    nominal, so the loop is that of g·K(s) (see ``_stiffness``).
+    """
     import sympy as sp
 
     s = sp.Symbol("s")
@@ -35,16 +41,17 @@ def _exact_polys(controller: ForceController, kappa: float, lag: bool):
         num = sp.Integer(0)
     num = num + R(controller.D) * den + R(controller.D_dot) * s * den
     kap = R(float(kappa)) if lag else sp.Integer(0)
-    p0 = sp.Poly(sp.expand(s**2 * den + num), s)
+    g = sp.Rational(Fraction(gain).numerator, Fraction(gain).denominator)
+    p0 = sp.Poly(sp.expand(s**2 * den + g * num), s)
     p1 = sp.Poly(sp.expand((s**3 + kap * s) * den), s)
     return p0, p1
 
 
-def _exact_data(controller, kappa, lag):
+def _exact_data(controller, kappa, lag, gain=1):
     """Exact p0, p1 (sympy Poly in s), the τ-resultant Res_u(E, O)(t) and helpers."""
     import sympy as sp
 
-    p0, p1 = _exact_polys(controller, kappa, lag)
+    p0, p1 = _exact_polys(controller, kappa, lag, gain)
     deg = max(p0.degree(), p1.degree())
     c0 = [Fraction(0)] * (deg + 1 - len(p0.all_coeffs())) + \
         [Fraction(int(x.p), int(x.q)) for x in p0.all_coeffs()]
@@ -65,9 +72,9 @@ def _exact_data(controller, kappa, lag):
     return coeffs, res, const_ok
 
 
-def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None) -> dict:
+def _exact_check(controller, kappa, lag, tau_max, rel_gap=1e-6, data=None, gain=1) -> dict:
     """Exact checks of a claimed margin τ_max (see the module docstring)."""
-    coeffs, res, const_ok = _exact_data(controller, kappa, lag) if data is None else data
+    coeffs, res, const_ok = _exact_data(controller, kappa, lag, gain) if data is None else data
     checks = {"nominal_stable": routh_unstable_count(coeffs(Fraction(0))) == 0,
               "constant_term_nonzero": const_ok}
     if math.isinf(tau_max):

@@ -89,6 +89,28 @@ class LagMargin:
 
 
 # ----------------------------------------------------------------------------- public
+def _check_ratio(stiffness_ratio) -> Fraction:
+    """The stiffness ratio K_e/K_e,nom as an exact positive Fraction."""
+    try:
+        r = Fraction(stiffness_ratio)
+    except (TypeError, ValueError):
+        raise TypeError(f"`stiffness_ratio` must be a positive real number, got "
+                        f"{stiffness_ratio!r}") from None
+    if not r > 0:
+        raise ValueError(f"`stiffness_ratio` must be > 0, got {stiffness_ratio!r}")
+    return r
+
+
+def scaled_controller(controller: ForceController, gain) -> ForceController:
+    """The float controller r·K(s) (C, D, D_dot scaled by r): for float searches only.
+
+    Exact checks never use it; they scale the numerator polynomial by the exact r.
+    """
+    g = float(gain)
+    c = as_force_controller(controller)
+    return ForceController(c.A, c.B, g * c.C, g * c.D, g * c.D_dot, name=c.name)
+
+
 def _fast_float_crossing(controller, kappa, lag, A0, A1, rel=1e-3):
     """Float-only fast path (≈ 0.5 ms): the first polynomial crossing, accepted only if the
     loop's eigenvalues are stable at (1 − rel)·τ and unstable at (1 + rel)·τ; otherwise None
@@ -112,7 +134,7 @@ def _fast_float_crossing(controller, kappa, lag, A0, A1, rel=1e-3):
 
 def lag_margin(controller: ForceController, kappa_1_s2: float, *,
                lag_on_force_compensation: bool = True, certify: bool = True,
-               rel_gap: float = 1e-6) -> LagMargin:
+               rel_gap: float = 1e-6, stiffness_ratio=1) -> LagMargin:
     """Lag margin τ_max of the frozen normal-axis loop with configuration parameter κ'.
 
     Parameters
@@ -127,12 +149,22 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
         Run the exact rational checks (tens of ms); False gives the float result only.
     rel_gap : float
         Relative distance of τ_lo, τ_hi from τ_max for the exact Routh checks.
+    stiffness_ratio : float or fractions.Fraction
+        r = K_e / K_e,nom > 0, true over nominal contact stiffness (default 1). The law
+        divides by the nominal K_e, so the loop is that of r·K(s) (``_stiffness``); the
+        exact checks use r exactly (pass a Fraction for a ratio that is not a float), and
+        ``kappa_1_s2`` must then be the κ' of the true stiffness.
 
     Returns
     -------
     LagMargin
     """
     controller = as_force_controller(controller)
+    gain = _check_ratio(stiffness_ratio)
+    if gain != 1:
+        exact_controller, controller = controller, scaled_controller(controller, gain)
+    else:
+        exact_controller = controller
     if not (kappa_1_s2 >= 0 and math.isfinite(kappa_1_s2)):
         raise ValueError(f"`kappa_1_s2` must be finite and >= 0, got {kappa_1_s2!r}")
     if not 0 < rel_gap < 0.1:
@@ -142,7 +174,7 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     nominal_ok = bool(np.all(_balanced_eigvals(_nominal_matrix(controller)).real < 0))
     data = None
     if certify:                       # the exact Routh test decides, not the float eigenvalues
-        data = _exact_data(controller, kappa_1_s2, lag)
+        data = _exact_data(exact_controller, kappa_1_s2, lag, gain)
         nominal_ok = routh_unstable_count(data[0](Fraction(0))) == 0
     if not nominal_ok:
         return LagMargin(0.0, math.nan, "unstable_nominal",
@@ -162,13 +194,13 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
     checks: dict = {}
     if certify:
         method = "crossing+exact"
-        checks = _exact_check(controller, kappa_1_s2, lag, tau_max, rel_gap, data=data)
+        checks = _exact_check(exact_controller, kappa_1_s2, lag, tau_max, rel_gap, data=data)
         if not _checks_ok(checks):
             # the float crossing may be off: take the first positive root of the exact
             # τ-resultant instead (isolated in rational arithmetic) and check again
             t_ex = _exact_first_root(data[1])
             if t_ex is not None and t_ex != tau_max:
-                ch2 = _exact_check(controller, kappa_1_s2, lag, t_ex, rel_gap, data=data)
+                ch2 = _exact_check(exact_controller, kappa_1_s2, lag, t_ex, rel_gap, data=data)
                 if _checks_ok(ch2):
                     ch2["float_tau_max_s"] = tau_max
                     checks, tau_max = ch2, t_ex
@@ -181,7 +213,8 @@ def lag_margin(controller: ForceController, kappa_1_s2: float, *,
 
 
 def pd_lag_margin_closed_form(omega0_rad_s: float, delta_rad_s: float, kappa_1_s2: float, *,
-                              lag_on_force_compensation: bool = True) -> tuple[float, float]:
+                              lag_on_force_compensation: bool = True,
+                              stiffness_ratio: float = 1.0) -> tuple[float, float]:
     """Closed-form lag margin of the PD loop, k_p = ω0², k_d = 2 ω0.
 
     Ideal PD (δ = ∞): p = τ s³ + s² + (k_d + τκ) s + k_p, Hurwitz iff τ (k_p − κ) < k_d, so
@@ -192,18 +225,28 @@ def pd_lag_margin_closed_form(omega0_rad_s: float, delta_rad_s: float, kappa_1_s
     with all coefficients positive, Hurwitz iff h(τ) = a3 a2 a1 − a4 a1² − a3² a0 > 0, a
     cubic in τ; τ_max is its smallest positive root, crossing at ω² = a1/a3.
 
+    With a true stiffness K_e = r K_e,nom (``stiffness_ratio`` r) the law still divides by
+    the nominal K_e, so the loop gain is r·K(s): k_p → r k_p, k_d → r k_d above, and κ' is
+    that of the true stiffness (≈ r κ'_nom). The ideal PD then has
+    τ_max = r k_d / (r k_p − κ'), crossing at ω = √r ω0: with κ' = r κ'_nom exactly the
+    margin would not depend on K_e at all; it does only through the force-dependent
+    geometric part of κ' (``_linear``), which does not scale with K_e.
+
     Returns
     -------
     tau_max_s, crossing_rad_s : float
     """
     w0 = float(omega0_rad_s)
-    kp, kd = w0 * w0, 2.0 * w0
+    r = float(stiffness_ratio)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"`stiffness_ratio` must be finite and > 0, got {stiffness_ratio!r}")
+    kp, kd = r * w0 * w0, r * 2.0 * w0
     kap = float(kappa_1_s2) if lag_on_force_compensation else 0.0
     d = float(delta_rad_s)
     if math.isinf(d):
         if kp <= kap:
             return math.inf, math.nan
-        return kd / (kp - kap), w0
+        return kd / (kp - kap), math.sqrt(r) * w0
     P = np.polynomial.polynomial
     a4 = np.array([0.0, 1.0])
     a3 = np.array([1.0, d])
@@ -231,13 +274,18 @@ def pd_omega0_limit_closed_form(tau_m_s: float, kappa_1_s2: float, *,
 
 def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, float], *,
                       lag_on_force_compensation: bool = True, n_grid: int = 17,
-                      certify: bool = True) -> tuple[LagMargin, np.ndarray, np.ndarray]:
+                      certify: bool = True,
+                      stiffness_ratio=1) -> tuple[LagMargin, np.ndarray, np.ndarray]:
     """Smallest lag margin over every configuration, κ' ∈ [κ_min, κ_max].
 
     κ' is a continuous function of the contact angle, so its range along the circle is the
     whole interval; the normal-axis loop depends on the configuration only through κ'.
     A grid of ``n_grid`` points is refined by a bounded scalar minimisation around the grid
     minimum, and the margin at the minimiser is (optionally) certified.
+
+    ``stiffness_ratio`` r = K_e/K_e,nom (exact, see :func:`lag_margin`) fixes one true
+    stiffness; ``kappa_interval`` is then the κ' range *at that stiffness*. For a range of
+    K_e use :func:`rtverify.certify.margin_over_stiffness`.
 
     Returns
     -------
@@ -253,9 +301,11 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
         raise ValueError(f"`kappa_interval` must satisfy 0 <= lo <= hi, got {kappa_interval!r}")
     kap = np.linspace(k0, k1, n_grid) if k1 > k0 else np.array([k0])
 
+    gain = _check_ratio(stiffness_ratio)
+
     def tm(k):
         return lag_margin(controller, float(k), lag_on_force_compensation=lag_on_force_compensation,
-                          certify=False).tau_max_s
+                          certify=False, stiffness_ratio=gain).tau_max_s
 
     taus = np.array([tm(k) for k in kap])
     i = int(np.argmin(taus))
@@ -266,14 +316,14 @@ def margin_over_kappa(controller: ForceController, kappa_interval: tuple[float, 
         if res.fun < taus[i]:
             k_best = float(res.x)
     worst = lag_margin(controller, k_best, lag_on_force_compensation=lag_on_force_compensation,
-                       certify=certify)
+                       certify=certify, stiffness_ratio=gain)
     if certify and worst.status == "certified" and math.isfinite(worst.tau_max_s) and k1 > k0:
         worst = _certify_over_interval(controller, worst, (k0, k1), lag_on_force_compensation,
-                                       tm)
+                                       tm, gain)
     return worst, kap, taus
 
 
-def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
+def _certify_over_interval(controller, worst, kappa_interval, lag, tm, gain=1):
     """Prove a per-κ certified margin on the whole κ interval (no sampled κ is trusted).
 
     The frozen loop is Hurwitz for every (τ, κ) ∈ [0, τ_lo] × [κ_a, κ_b] iff the triangle
@@ -290,7 +340,7 @@ def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
     k0, k1 = kappa_interval
     for attempt in range(2):
         tri = triangle_margin_certificate(controller, worst.checks["tau_lo_s"], (k0, k1),
-                                          lag_on_force_compensation=lag)
+                                          lag_on_force_compensation=lag, stiffness_ratio=gain)
         checks = dict(worst.checks, kappa_interval_certified=tri["certified"],
                       kappa_interval_1_s2=(k0, k1), refinements=attempt)
         if tri["certified"]:
@@ -307,7 +357,8 @@ def _certify_over_interval(controller, worst, kappa_interval, lag, tm):
                                 options={"xatol": 1e-9 * max(1.0, k1)})
             if r.fun < taus[i]:
                 k_best = float(r.x)
-        new = lag_margin(controller, k_best, lag_on_force_compensation=lag, certify=True)
+        new = lag_margin(controller, k_best, lag_on_force_compensation=lag, certify=True,
+                         stiffness_ratio=gain)
         if new.status != "certified" or not new.tau_max_s < worst.tau_max_s:
             break
         worst = new
