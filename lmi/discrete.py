@@ -150,6 +150,16 @@ def zoh_enclosure(A, B, T: float):
     return Phi, Gam
 
 
+def _float_down(x) -> float:
+    """A float ≤ every point of the arb ball x (its lower end rounded down)."""
+    flint = _flint()
+    lo = x.lower()
+    v = float(lo.mid())
+    while flint.arb(v) > lo or not flint.arb(v) <= lo:
+        v = math.nextafter(v, -math.inf)
+    return v
+
+
 def ball_cholesky_positive(S) -> tuple[bool, float]:
     """True when every symmetric matrix within the lower triangle of the ball S is ≻ 0.
 
@@ -173,7 +183,7 @@ def ball_cholesky_positive(S) -> tuple[bool, float]:
             acc = acc - L[j][k] * L[j][k]
         if not acc > 0:
             return False, -math.inf
-        low = min(low, float(acc.lower().mid()))
+        low = min(low, _float_down(acc.lower()))
         d = acc.sqrt()
         L[j][j] = d
         for i in range(j + 1, n):
@@ -205,6 +215,9 @@ class SchurCertificate:
         The power-of-two diagonal D of the balanced coordinates (M' = D⁻¹ S⁻¹ M S D).
     transform : ndarray or None
         The similarity S used (None: identity).
+    first_order_sizes : tuple of float
+        :func:`schur_certificate_taylor` only: ‖w_k D_k‖_F per parameter in the
+        certificate's coordinates (which parameter to split first).
     min_pivot : float
         Smallest certified pivot lower bound of P − M'ᵀPM' (−inf if not proved).
     reason : str
@@ -216,6 +229,7 @@ class SchurCertificate:
     min_pivot: float
     reason: str = ""
     transform: np.ndarray | None = None
+    first_order_sizes: tuple = ()
 
 
 def real_modal_basis(M_mid: np.ndarray, max_condition: float = 1e8) -> np.ndarray | None:
@@ -374,7 +388,7 @@ def unstable_eigenvalue(M, *, prec: int = 128):
             lo = abs(lam)
             low = lo.lower()
             if low > 1:
-                v = float(low.mid())
+                v = _float_down(low)
                 if best is None or v > best["modulus_lower"]:
                     best = {"eigenvalue": complex(float(lam.real.mid()), float(lam.imag.mid())),
                             "radius": float(max(lam.real.rad(), lam.imag.rad())),
@@ -557,10 +571,12 @@ def schur_certificate_taylor(M0, derivatives, half_widths, *, P=None, transform=
 
         M0t = bal(M0t)
         Dt = [bal(D) for D in Dt]
+        sizes = tuple(float(w) * float(np.linalg.norm(_arr(D))) for w, D in
+                      zip(half_widths, Dt))
         m_mid = _arr(M0t)
         if spectral_radius_float(m_mid) >= 1.0:
             return SchurCertificate(False, None, d, -math.inf, "midpoint not Schur stable (float)",
-                                    Sd)
+                                    Sd, sizes)
         deltas = [flint.arb(0, float(w)) if w > 0 else flint.arb(0) for w in half_widths]
         E = flint.arb_mat(n, n)
         for dl, D in zip(deltas, Dt):
@@ -610,7 +626,7 @@ def schur_certificate_taylor(M0, derivatives, half_widths, *, P=None, transform=
         for i, Pc in enumerate(cands):
             res = check(Pc)
             if res is not None:
-                return SchurCertificate(True, res[0], d, res[1], "", Sd)
+                return SchurCertificate(True, res[0], d, res[1], "", Sd, sizes)
         if P is None and robust_fallback and any(w > 0 for w in half_widths):
             D_mid = [_arr(D) for D in Dt]
             verts = []
@@ -624,6 +640,7 @@ def schur_certificate_taylor(M0, derivatives, half_widths, *, P=None, transform=
             if Pc is not None:
                 res = check(Pc)
                 if res is not None:
-                    return SchurCertificate(True, res[0], d, res[1], "", Sd)
+                    return SchurCertificate(True, res[0], d, res[1], "", Sd, sizes)
         return SchurCertificate(False, cands[0] if cands else None, d, -math.inf,
-                                "P - MᵀPM not proved positive definite on the whole box", Sd)
+                                "P - MᵀPM not proved positive definite on the whole box", Sd,
+                                sizes)

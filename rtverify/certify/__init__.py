@@ -26,6 +26,11 @@ frozen_stiffness_certificate, margin_over_stiffness, StiffnessBoxCertificate,
 kappa_range_at_stiffness, hull_hurwitz
     Uncertain environment stiffness: exact frozen certificates and lag margins over
     tau_m x K_e x configuration (the law keeps the nominal K_e; vertex-hull edge test).
+sampled_certificate, SampledCertificate, largest_certified_sample_period, SampleLimit,
+discretise_controller, DiscreteController, sampled_loop_matrix
+    Sampled-data (digital) force controller at period T_s with ZOH and a computation delay:
+    exact discretisation of plant + drive lag enclosed in ball arithmetic, discrete
+    Lyapunov certificates over tau_m x configuration (lmi.discrete).
 load_controller_file
     Bring your own controller: a JSON file {"A","B","C","D"} (validated).
 robust_stability_lmi, LmiStability, lmi_library_crosscheck
@@ -56,6 +61,9 @@ from rtverify.certify._edge import FrozenBoxCertificate, frozen_box_certificate,
 from rtverify.certify._stiffness import (StiffnessBoxCertificate, frozen_stiffness_certificate,
                                          hull_hurwitz, kappa_range_at_stiffness,
                                          margin_over_stiffness)
+from rtverify.certify._sampled import (DiscreteController, SampledCertificate, SampleLimit,
+                                       discretise_controller, largest_certified_sample_period,
+                                       sampled_certificate, sampled_loop_matrix)
 from rtverify.certify._decide import DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop
 from rtverify.certify._coerce import load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
@@ -70,6 +78,8 @@ __all__ = [
     "FrozenBoxCertificate", "triangle_margin_certificate", "load_controller_file",
     "frozen_stiffness_certificate", "margin_over_stiffness", "StiffnessBoxCertificate",
     "kappa_range_at_stiffness", "hull_hurwitz",
+    "sampled_certificate", "SampledCertificate", "largest_certified_sample_period",
+    "SampleLimit", "discretise_controller", "DiscreteController", "sampled_loop_matrix",
     "certify_margin", "MarginResult", "stability_limit", "LimitResult", "make_controller",
     "DEFAULT_PD_DELTA_FACTOR", "DEFAULT_PD_DELTA_RAD_S", "KINDS",
     "lag_margin", "LagMargin", "margin_over_kappa", "pd_lag_margin_closed_form",

@@ -56,7 +56,8 @@ from rtverify.controller import ForceController, as_force_controller
 from rtverify.model import StudyParams
 
 __all__ = ["DiscreteController", "discretise_controller", "sampled_loop_matrix",
-           "SampledCertificate", "sampled_certificate", "DISCRETISATION_METHODS"]
+           "SampledCertificate", "sampled_certificate", "DISCRETISATION_METHODS",
+           "SampleLimit", "largest_certified_sample_period"]
 
 DISCRETISATION_METHODS = ("tustin", "zoh")
 _PREC = 128
@@ -432,7 +433,7 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
                         nominal_stiffness_N_per_m: float | None = None,
                         params: StudyParams | None = None,
                         lag_on_force_compensation: bool = True, max_boxes: int = 400,
-                        common: bool = True) -> SampledCertificate:
+                        common: bool = True, _survey_only: bool = False) -> SampledCertificate:
     """Prove the sampled-data loop Schur stable over τ_m × configurations, or find a witness.
 
     Parameters
@@ -543,6 +544,8 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
         rhos.append((spectral_radius_float(M), t, r, kap, K))
     rhos.sort(reverse=True)
     rho_max = rhos[0][0]
+    if _survey_only:
+        return done("not_certified", "float survey only", max_spectral_radius=rho_max)
     for rho, t, r, kap, K in rhos[:3]:
         if rho <= 1.0:
             break
@@ -582,8 +585,13 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
             widths = [(box[1] - box[0]) / max(box[1], 1e-300),
                       (box[3] - box[2]) / max(abs(box[3]), 1e-300),
                       (box[5] - box[4]) / max(box[5], 1e-300)]
-            i = int(np.argmax(widths))
-            if widths[i] <= 1e-9:
+            # split the parameter with the largest first-order effect ‖w_k ∂M/∂p_k‖
+            active = [k for k in range(3) if box[2 * k + 1] > box[2 * k] and (k != 1 or lag)]
+            if len(cert.first_order_sizes) == len(active) and active:
+                i = active[int(np.argmax(cert.first_order_sizes))]
+            else:
+                i = int(np.argmax(widths))
+            if max(widths) <= 1e-9:
                 return done("not_certified", f"a sub-box of relative width {widths[i]:.1e} is "
                             f"not certified ({cert.reason}); no unstable member found",
                             boxes=len(done_boxes), max_spectral_radius=rho_max)
@@ -619,3 +627,128 @@ def _witness_text(w):
             f"with |lambda| >= {w['modulus_lower']:.6g} > 1 (arb enclosure) at tau_m = "
             f"{w['tau_m_s']:.6g} s, kappa = {w['kappa_1_s2']:.6g} 1/s^2, K_e = "
             f"{w['stiffness_N_per_m']:.6g} N/m")
+
+
+@dataclass(frozen=True)
+class SampleLimit:
+    """Largest certified sample period of a design (see :func:`largest_certified_sample_period`).
+
+    Attributes
+    ----------
+    sample_period_s : float
+        Largest T_s found with a ``certified`` sampled loop (s); NaN if none.
+    bracket_s : (float, float)
+        (certified T_s, not certified T_s) at the end of the bisection.
+    status_above : str
+        Status at the upper bracket end (``unstable`` or ``not_certified``).
+    witness_above : dict or None
+        Its witness, if unstable.
+    float_limit_s : float
+        Float diagnostic: the T_s where the largest spectral radius over the member grid
+        crosses 1 (bisection on the float grid), NaN if not bracketed.
+    iterations : int
+    wall_s : float
+    """
+
+    sample_period_s: float
+    bracket_s: tuple
+    status_above: str
+    witness_above: dict | None
+    float_limit_s: float
+    iterations: int
+    wall_s: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready dictionary."""
+        from rtverify._io import to_jsonable
+
+        return to_jsonable({k: getattr(self, k) for k in (
+            "sample_period_s", "bracket_s", "status_above", "witness_above", "float_limit_s",
+            "iterations", "wall_s")}, nonfinite_to_none=True)
+
+
+def largest_certified_sample_period(controller, tau_interval_s: tuple[float, float], *,
+                                    delay_samples: int = 0, discretisation: str = "tustin",
+                                    prewarp_rad_s: float | None = None,
+                                    period_bracket_s: tuple[float, float] = (1e-5, 1e-2),
+                                    rtol: float = 0.02, **options) -> SampleLimit:
+    """Largest sample period T_s whose sampled loop is certified over τ_m × configurations.
+
+    A geometric bisection (``lmi.bisection.bisect_boundary``) on the predicate "the
+    sampled-data certificate is ``certified``" between the ends of ``period_bracket_s``
+    (a lower end that is only ``not_certified`` is doubled until it certifies; an
+    ``unstable`` lower end ends the search with NaN). The returned T_s is certified; certification is not
+    proved monotone in T_s, so "no larger T_s certifies" is not claimed — the upper end
+    of the bracket is reported with its own status (an exact witness when ``unstable``).
+
+    Parameters
+    ----------
+    controller : ForceController or python-control LTI object
+    tau_interval_s : (float, float)
+    delay_samples, discretisation, prewarp_rad_s
+        As in :func:`sampled_certificate`. A prewarping frequency above the Nyquist
+        frequency π/T_s of a tested T_s is dropped for that T_s (plain Tustin).
+    period_bracket_s : (float, float)
+        Search interval (s), 0 < lo < hi.
+    rtol : float
+        Relative width of the final bracket.
+    **options
+        Passed to :func:`sampled_certificate` (e.g. ``kappa_interval_1_s2``,
+        ``stiffness_range_N_per_m``, ``max_boxes``).
+
+    Returns
+    -------
+    SampleLimit
+    """
+    from lmi.bisection import bisect_boundary
+
+    t0 = time.perf_counter()
+    lo, hi = (float(x) for x in period_bracket_s)
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise ValueError(f"`period_bracket_s` must satisfy 0 < lo < hi < inf (s), got "
+                         f"{period_bracket_s!r}")
+    if not 0 < rtol < 1:
+        raise ValueError(f"`rtol` must be in (0, 1), got {rtol!r}")
+    c = as_force_controller(controller)
+    options = dict(options, common=False)
+    results = {}
+
+    def cert(T):
+        if T not in results:
+            wp = prewarp_rad_s if (prewarp_rad_s is None or prewarp_rad_s < math.pi / T) else None
+            results[T] = sampled_certificate(c, tau_interval_s, T, delay_samples=delay_samples,
+                                             discretisation=discretisation, prewarp_rad_s=wp,
+                                             **options)
+        return results[T]
+
+    def rho_max(T):
+        wp = prewarp_rad_s if (prewarp_rad_s is None or prewarp_rad_s < math.pi / T) else None
+        return sampled_certificate(c, tau_interval_s, T, delay_samples=delay_samples,
+                                   discretisation=discretisation, prewarp_rad_s=wp,
+                                   _survey_only=True, **options).max_spectral_radius
+
+    # the lower end: as T_s → 0 every eigenvalue tends to 1 and slow modes make the boxes
+    # harder, so a not_certified lower end is moved up (doubling) until one certifies
+    n_up = 0
+    while not cert(lo).certified:
+        r = cert(lo)
+        if r.status == "unstable" or 2 * lo >= hi:
+            return SampleLimit(math.nan, (math.nan, lo), r.status, r.witness, math.nan,
+                               n_up + 1, time.perf_counter() - t0)
+        lo *= 2
+        n_up += 1
+    if cert(hi).certified:
+        return SampleLimit(hi, (hi, math.nan), "certified", None, math.nan, 2,
+                           time.perf_counter() - t0)
+    br = bisect_boundary(lambda T: cert(T).certified, lo, hi, rtol=rtol, geometric=True,
+                         ratio_stop=True)
+    above = cert(br.hi)
+    # float diagnostic: where the survey's spectral radius reaches 1
+    f_lo, f_hi = lo, hi
+    float_limit = math.nan
+    if rho_max(f_hi) > 1.0 > rho_max(f_lo):
+        fb = bisect_boundary(lambda T: rho_max(T) < 1.0, f_lo, f_hi, rtol=rtol, geometric=True,
+                             ratio_stop=True)
+        float_limit = math.sqrt(fb.lo * fb.hi)
+    return SampleLimit(br.lo, (br.lo, br.hi), above.status, above.witness, float_limit,
+                       br.iterations + 2, time.perf_counter() - t0)
