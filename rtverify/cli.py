@@ -33,7 +33,8 @@ class UsageError(Exception):
 
 #: Accepted ranges of the physical arguments (SI units): beyond them the models are
 #: meaningless or the arithmetic overflows, so they are refused up front with the range.
-_RANGES = {"--omega0": (1e-3, 1e7), "--tau-m": (1e-9, 10.0), "--tau-m-range": (1e-9, 10.0)}
+_RANGES = {"--omega0": (1e-3, 1e7), "--tau-m": (1e-9, 10.0), "--tau-m-range": (1e-9, 10.0),
+           "--stiffness-range": (1.0, 1e12), "--sample-period": (1e-7, 1.0)}
 
 
 def _positive(name: str, *, allow_inf: bool = False):
@@ -50,6 +51,20 @@ def _positive(name: str, *, allow_inf: bool = False):
             if not lo <= value <= hi:
                 raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}], got "
                                                  f"{text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+def _nonnegative_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 0, got {text!r}") \
+                from None
+        if value < 0 or value > 1000:
+            raise argparse.ArgumentTypeError(f"{name} must be in [0, 1000], got {text!r}")
         return value
     parse.__name__ = name
     return parse
@@ -206,23 +221,77 @@ def cmd_design(args) -> int:
     return 0
 
 
+def _certify_conditions(args):
+    """Validated --stiffness-range / --sample-period / --delay-samples / --discretisation."""
+    srange = tuple(args.stiffness_range) if args.stiffness_range else None
+    if srange is not None and srange[0] > srange[1]:
+        raise UsageError(f"argument --stiffness-range: LO must be <= HI, got {srange[0]:g} "
+                         f"{srange[1]:g}")
+    if args.sample_period is None:
+        for opt in ("delay_samples", "discretisation"):
+            if getattr(args, opt) is not None:
+                raise UsageError(f"argument --{opt.replace('_', '-')}: only with "
+                                 "--sample-period")
+    return srange
+
+
+def _sampled_payload(args, res, extra):
+    payload = {**res.as_dict(), **extra}
+    lines = [f"{extra.get('controller', 'controller')} sampled at T_s = "
+             f"{res.sample_period_s:.6g} s ({res.discretisation}, delay {res.delay_samples}) over "
+             f"tau_m in [{res.tau_interval_s[0]:.6g}, {res.tau_interval_s[1]:.6g}] s"
+             + (f", K_e in [{res.stiffness_range_N_per_m[0]:.6g}, "
+                f"{res.stiffness_range_N_per_m[1]:.6g}] N/m" if res.stiffness_range_N_per_m
+                else "") + f" and all configurations: {res.status.upper()}"]
+    if res.status == "certified":
+        lines.append(f"  {res.boxes} sub-box(es); {res.proves}")
+    if res.reason:
+        lines.append(f"  reason: {res.reason}")
+    _emit(args, payload, lines)
+    return 0
+
+
+def _run_sampled(args, K, rng, srange, prewarp, extra):
+    from rtverify.certify import sampled_certificate
+
+    disc = args.discretisation or "tustin"
+    wp = prewarp if (disc == "tustin" and prewarp is not None
+                     and prewarp < math.pi / args.sample_period) else None
+    res = sampled_certificate(K, rng, args.sample_period,
+                              delay_samples=args.delay_samples or 0, discretisation=disc,
+                              prewarp_rad_s=wp, stiffness_range_N_per_m=srange)
+    return _sampled_payload(args, res, extra)
+
+
+def _tau_range(args):
+    from rtverify.certify import DEFAULT_TAU_RANGE_S
+
+    rng = tuple(args.tau_m_range) if args.tau_m_range else DEFAULT_TAU_RANGE_S
+    if rng[0] > rng[1]:
+        raise UsageError(f"argument --tau-m-range: LO must be <= HI, got {rng[0]:g} {rng[1]:g}")
+    return rng
+
+
 def cmd_certify_file(args) -> int:
     """``certify --controller-file``: the decided answer over τ_m × all configurations."""
-    from rtverify.certify import DEFAULT_TAU_RANGE_S, certify_loop, load_controller_file
+    from rtverify.certify import certify_loop, load_controller_file
 
     if args.controller is not None or args.omega0 is not None:
         raise UsageError("argument --controller-file: not allowed with --controller/--omega0")
+    srange = _certify_conditions(args)
     try:
         K = load_controller_file(args.controller_file)
     except ValueError as exc:
         raise UsageError(f"argument --controller-file: {exc}") from None
-    rng = tuple(args.tau_m_range) if args.tau_m_range else DEFAULT_TAU_RANGE_S
-    if rng[0] > rng[1]:
-        raise UsageError(f"argument --tau-m-range: LO must be <= HI, got {rng[0]:g} {rng[1]:g}")
-    res = certify_loop(K, rng)
+    rng = _tau_range(args)
+    if args.sample_period is not None:
+        return _run_sampled(args, K, rng, srange, None,
+                            {"controller": "controller file", "order": int(K.order)})
+    res = certify_loop(K, rng, stiffness_range_N_per_m=srange)
     payload = {**res.as_dict(), "order": int(K.order)}
     lines = [f"controller file (order {K.order}) over tau_m in [{rng[0]:.6g}, {rng[1]:.6g}] s "
-             f"and all configurations: {res.status.upper()}",
+             + (f"and K_e in [{srange[0]:.6g}, {srange[1]:.6g}] N/m " if srange else "")
+             + f"and all configurations: {res.status.upper()}",
              f"  frozen worst-configuration margin tau_max = {res.tau_max_s:.6g} s "
              f"({res.tau_max_status})"]
     for name, r in res.routes.items():
@@ -239,10 +308,37 @@ def cmd_certify(args) -> int:
     if args.controller is None or args.omega0 is None:
         raise UsageError("argument --controller: --controller and --omega0 are required "
                          "(or give --controller-file)")
-    if args.tau_m_range is not None:
-        raise UsageError("argument --tau-m-range: only with --controller-file")
+    srange = _certify_conditions(args)
+    if args.tau_m_range is not None and args.sample_period is None:
+        raise UsageError("argument --tau-m-range: only with --controller-file or --sample-period")
     if args.delta is not None and args.controller != "pd":
         raise UsageError("argument --delta: only applies to --controller pd")
+    if args.sample_period is not None:
+        from rtverify.certify import make_controller
+        K = make_controller(args.controller, args.omega0, args.delta)
+        return _run_sampled(args, K, _tau_range(args), srange, args.omega0,
+                            {"controller": args.controller, "omega0_rad_s": args.omega0,
+                             "delta_rad_s": _io.finite_or_none(args.delta)})
+    if srange is not None:
+        from rtverify.certify import make_controller, margin_over_stiffness
+        t0 = time.perf_counter()
+        K = make_controller(args.controller, args.omega0, args.delta)
+        worst, _, _ = margin_over_stiffness(K, srange)
+        payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
+                   "delta_rad_s": _io.finite_or_none(args.delta),
+                   "stiffness_range_N_per_m": list(srange),
+                   "tau_max_s": _io.finite_or_none(worst.tau_max_s),
+                   "crossing_rad_s": _io.finite_or_none(worst.crossing_rad_s),
+                   "worst_stiffness_N_per_m": worst.checks.get("stiffness_N_per_m"),
+                   "worst_kappa_1_s2": worst.kappa_1_s2,
+                   "certified": worst.status == "certified", "status": worst.status,
+                   "wall_s": time.perf_counter() - t0}
+        lines = [f"{args.controller} at omega0 = {args.omega0:g} rad/s, K_e in "
+                 f"[{srange[0]:.6g}, {srange[1]:.6g}] N/m (law at the nominal K_e): tau_max = "
+                 f"{worst.tau_max_s:.6g} s ({worst.status}, worst K_e = "
+                 f"{worst.checks.get('stiffness_N_per_m', math.nan):.6g} N/m)"]
+        _emit(args, payload, lines)
+        return 0
     from rtverify.certify import certify_margin
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
@@ -408,6 +504,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="design frequency (rad/s), with --controller")
     c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
                    help="tame-differentiator pole of the PD (rad/s)")
+    c.add_argument("--stiffness-range", nargs=2, type=_positive("--stiffness-range"),
+                   default=None, metavar=("LO", "HI"),
+                   help="true surface stiffness range K_e (N/m); the law keeps the nominal "
+                        "1e6 N/m (kind: lag margin over K_e; file: decided answer)")
+    c.add_argument("--sample-period", type=_positive("--sample-period"), default=None,
+                   metavar="S", help="digital force controller at period T_s (s) with ZOH: "
+                                     "sampled-data certificate over the tau_m range")
+    c.add_argument("--delay-samples", type=_nonnegative_int("--delay-samples"), default=None,
+                   metavar="D", help="computation delay (samples), with --sample-period")
+    c.add_argument("--discretisation", choices=("tustin", "zoh"), default=None,
+                   help="discretisation of the controller (default tustin, prewarped at "
+                        "omega0 for --controller), with --sample-period")
     c.set_defaults(func=cmd_certify)
 
     lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant; for "
