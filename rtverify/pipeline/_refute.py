@@ -17,7 +17,8 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
            tau_grid_s: Sequence[float] = TAU_GRID_S, params: StudyParams | None = None,
            sim_options: dict | None = None, cache: bool = True, lmi: bool = True,
            convergence_check: bool = True, progress: bool = True,
-           write: bool = True, command: str | None = None) -> dict:
+           write: bool = True, command: str | None = None,
+           lyapunov_hints: bool = False) -> dict:
     """Run the refutation study (:func:`rtverify.refute.run_refutation`) and write its outputs.
 
     Parameters
@@ -50,6 +51,9 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     command : str, optional
         The command recorded in the provenance (default: the equivalent
         ``rtverify refute --out ...`` command line).
+    lyapunov_hints : bool
+        Certify chains of neighbouring members that precondition each other (cost only;
+        see :func:`rtverify.refute.run_refutation`).
 
     Returns
     -------
@@ -67,7 +71,8 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     prov = provenance(command)
     result = run_refutation(out / "cache" if cache else None, jobs=jobs, candidates=candidates,
                             tau_grid_s=tau_grid_s, params=params, sim_options=sim_options,
-                            lmi=lmi, convergence_check=convergence_check, progress=progress)
+                            lmi=lmi, convergence_check=convergence_check, progress=progress,
+                            lyapunov_hints=lyapunov_hints)
     summary = result.summary
     summary["provenance"] = prov
     if write:
