@@ -55,7 +55,8 @@ def main() -> None:
         cond = EvaluationConditions(sample_period_s=1 / 4000, noise_std_N=0.5, seed=1,
                                     torque_limit=(5e3, 2e3))
         sampled = [Scenario(s.controller, s.tau_m_s, s.label, cond) for s in scenarios]
-        simulate(sampled[:1], options=SimulationOptions(t_end_s=0.01, dt_s=args.dt))  # compile
+        simulate(sampled[:1], options=SimulationOptions(t_end_s=0.01, t_metric_start_s=0.0,
+                                                        dt_s=args.dt))  # compile
         res_c = simulate(sampled, options=SimulationOptions(dt_s=args.dt))
         print(f"sampled + noise: T_s = 1/4000 s, sigma = 0.5 N, step {res_c.dt_used_s.min():g} s")
         print(f"  wall time of the grid      {res_c.wall_s:8.2f} s "
