@@ -1,7 +1,10 @@
 """First evidence on the δ ambiguity of paper Sec. 4: PD at ω0 = 300 and 400 rad/s,
 τ_m = 1/400 s, with the literal δ = 10³ rad/s and with a large δ = 10⁶ rad/s.
 
-Usage: python experiments/delta_evidence.py [--json]
+Usage: python experiments/delta_evidence.py [--json] [--data FILE]
+
+``--data docs/data/delta_evidence.json`` writes the results file of the README's table
+(``python experiments/update_docs.py`` renders it; the docs test recomputes it).
 """
 
 from __future__ import annotations
@@ -13,16 +16,30 @@ from rtverify.controller import pd_controller
 from rtverify.simulate import Scenario, simulate
 
 
+#: (ω0 rad/s, δ rad/s) of the table, at τ_m = 1/400 s.
+CASES = [(w, d) for w in (300.0, 400.0) for d in (1e3, 1e6)]
+KEYS = ("status", "contact_lost", "rms_position_m", "rms_force_N", "max_force_N")
+
+
+def compute() -> list[dict]:
+    """One row per case: ω0, δ and the simulation row's status and metrics."""
+    res = simulate([Scenario(pd_controller(w, d), 1 / 400, f"{w:g}/{d:g}") for w, d in CASES])
+    return [{"omega0_rad_s": w, "delta_rad_s": d, **res.row(i)} for i, (w, d) in enumerate(CASES)]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--json", action="store_true", help="print the rows as JSON")
+    ap.add_argument("--data", default=None, metavar="FILE", help="write the results file")
     args = ap.parse_args()
-    cases = [(w, d) for w in (300.0, 400.0) for d in (1e3, 1e6)]
-    res = simulate([Scenario(pd_controller(w, d), 1 / 400, f"{w:g}/{d:g}") for w, d in cases])
-    rows = []
-    for i, (w, d) in enumerate(cases):
-        r = res.row(i)
-        rows.append({"omega0_rad_s": w, "delta_rad_s": d, **r})
+    rows = compute()
+    if args.data:
+        from rtverify.report._docs import write_results_file
+        write_results_file(args.data, {"tau_m_s": 1 / 400, "rows": [
+            {"omega0_rad_s": r["omega0_rad_s"], "delta_rad_s": r["delta_rad_s"],
+             **{k: r[k] for k in KEYS}} for r in rows]},
+            script="experiments/delta_evidence.py --data docs/data/delta_evidence.json",
+            modules=None)     # cheap: the docs test recomputes it
     if args.json:
         print(json.dumps(rows))
         return

@@ -5,7 +5,10 @@ Reproduces §4 of "Robust control of mechanical systems: a computational design 
 time per design.  Prints a markdown table on stdout and writes ``design_table.csv``
 atomically into ``--out``.
 
-Usage: python experiments/design_table.py --out DIR [--omega0 100 200 ...]
+Usage: python experiments/design_table.py [--out DIR] [--data FILE] [--omega0 100 200 ...]
+
+``--data docs/data/design_table.json`` writes the results file of the README's design table
+(``python experiments/update_docs.py`` renders it; the docs test recomputes the designs).
 """
 
 from __future__ import annotations
@@ -73,7 +76,9 @@ def write_csv_atomic(table, path):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True, help="output directory for design_table.csv")
+    ap.add_argument("--out", default=None, help="output directory for design_table.csv")
+    ap.add_argument("--data", default=None, metavar="FILE",
+                    help="write the results file (JSON) the README's table is generated from")
     ap.add_argument("--omega0", type=float, nargs="+",
                     default=[100.0 * k for k in range(1, 11)], help="design frequencies (rad/s)")
     args = ap.parse_args(argv)
@@ -81,10 +86,16 @@ def main(argv=None) -> int:
     if bad:
         print(f"--omega0 values must be finite and > 0, got {bad}", file=sys.stderr)
         return 2
-    os.makedirs(args.out, exist_ok=True)
     table = rows(args.omega0)
     print(markdown(table))
-    write_csv_atomic(table, os.path.join(args.out, "design_table.csv"))
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        write_csv_atomic(table, os.path.join(args.out, "design_table.csv"))
+    if args.data:
+        from rtverify.report._docs import write_results_file
+        write_results_file(args.data, {"rows": table},
+                           script="experiments/design_table.py --data docs/data/design_table.json",
+                           modules=None)     # cheap: the docs test recomputes the designs
     return 0
 
 

@@ -11,7 +11,12 @@ analytic limit without lag on the −Jᵀ F_e compensation, and the certified τ
 Table 2: the δ readings of the PD at τ_m = 1/400 s: τ_max at ω0 = 400 and 800, the analytic
 and Floquet ω0 limits.
 
-Usage: python experiments/stability_table.py [--out DIR] [--workers N] [--no-simulation]
+Usage: python experiments/stability_table.py [--out DIR] [--data FILE] [--workers N]
+[--no-simulation]
+
+``--data docs/data/stability_table.json`` writes the results file from which the README's and
+docs/certify.md's tables are generated (``python experiments/update_docs.py``); it records the
+code version of the modules that compute it, so the docs test notices a file from older code.
 """
 
 from __future__ import annotations
@@ -85,9 +90,15 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--no-simulation", action="store_true", help="skip the simulated column")
     ap.add_argument("--no-delta", action="store_true", help="skip the δ table")
+    ap.add_argument("--data", default=None, metavar="FILE",
+                    help="write the results file (JSON) the docs' tables are generated from")
     args = ap.parse_args(argv)
     if args.workers < 1:
         print("error: argument --workers must be >= 1", file=sys.stderr)
+        return 2
+    if args.data and (args.no_simulation or args.no_delta):
+        print("error: argument --data: needs every column (drop --no-simulation/--no-delta)",
+              file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     rows, timing = stability_table(simulate=not args.no_simulation, workers=args.workers)
@@ -113,8 +124,15 @@ def main(argv=None) -> int:
           + ", ".join(f"{k}={v:.1f}" for k, v in timing.items() if k != "total_s") + ")")
     if args.out:
         _write_csv_atomic(os.path.join(args.out, "stability_table.csv"), head, data)
+    payload = {"rows": [dict(zip(head, r)) for r in data], "timing_s": timing}
     if not args.no_delta:
         drows, dmin, ideal = delta_study()
+        payload["delta"] = {"rows": [dict(zip(["reading", "delta_rad_s", "tau_max_at_400_s",
+                                               "certified_400", "tau_max_at_800_s",
+                                               "omega0_max_analytic_rad_s",
+                                               "omega0_max_floquet_rad_s"], r)) for r in drows],
+                            "delta_min_for_800_rad_s": dmin,
+                            "ideal_pd_closed_form_rad_s": ideal}
         print("\nPD δ readings at τ_m = 1/400 s (worst frozen configuration, m_n = 25 kg):\n")
         print("| δ reading | τ_max @ ω0=400 (ms) | τ_max @ ω0=800 (ms) | ω0 analytic | ω0 Floquet |")
         print("|---|---:|---:|---:|---:|")
@@ -128,6 +146,11 @@ def main(argv=None) -> int:
                               ["reading", "delta_rad_s", "tau_max_at_400_s", "certified_400",
                                "tau_max_at_800_s", "omega0_max_analytic_rad_s",
                                "omega0_max_floquet_rad_s"], drows)
+    if args.data:
+        from rtverify.report._docs import write_results_file
+        path = write_results_file(args.data, payload, script="experiments/stability_table.py",
+                                  modules=("rtverify.certify._table",))
+        print(f"results file: {path}", file=sys.stderr)
     print(f"\ntotal wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
 

@@ -21,18 +21,38 @@ Every LMI answer is a frozen result with a status in ``{"certified", "not_certif
 ``verify()`` re-checks the inequalities without the solver.  Solver options are per call.
 """
 
-from .certificate import Certificate, LmiConstraint, Verification
-from .norms import (NormResult, brl_certificate, h2_certificate, h2_norm, hinf_norm,
-                    hinf_norm_hamiltonian)
-from .plant import (GeneralizedPlant, PlantBlocks, lft_lower, mixsyn_plant, partition,
-                    scale_frequency)
-from .riccati import RiccatiTest, hinf_riccati_test, riccati_optimal_gamma
-from .stability import (box_parameter_stability, box_parameter_stability_refined,
-                        lyapunov_stability,
-                        parameter_dependent_stability, quadratic_stability)
-from .synthesis import (FeasibilityResult, H2SynthesisResult, HinfWorkspace,
-                        ParameterSearchResult, SynthesisResult, SynthesisResultBase,
-                        h2_synthesis, hinf_feasible, hinf_synthesis, maximize_parameter)
+import importlib
+
+# Public names by submodule. They are imported on first use (PEP 562), so that importing one
+# light submodule (``lmi.exact``, ``lmi.bisection``) does not import cvxpy and python-control.
+_EXPORTS = {
+    "certificate": ("Certificate", "LmiConstraint", "Verification"),
+    "norms": ("NormResult", "brl_certificate", "h2_certificate", "h2_norm", "hinf_norm",
+              "hinf_norm_hamiltonian"),
+    "plant": ("GeneralizedPlant", "PlantBlocks", "lft_lower", "mixsyn_plant", "partition",
+              "scale_frequency"),
+    "riccati": ("RiccatiTest", "hinf_riccati_test", "riccati_optimal_gamma"),
+    "stability": ("box_parameter_stability", "box_parameter_stability_refined",
+                  "lyapunov_stability", "parameter_dependent_stability", "quadratic_stability"),
+    "synthesis": ("FeasibilityResult", "H2SynthesisResult", "HinfWorkspace",
+                  "ParameterSearchResult", "SynthesisResult", "SynthesisResultBase",
+                  "h2_synthesis", "hinf_feasible", "hinf_synthesis", "maximize_parameter"),
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'lmi' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
+
 
 __all__ = [
     "Certificate", "LmiConstraint", "Verification",

@@ -1,8 +1,10 @@
-"""The ``rtverify`` command (the CLI contract, docs/architecture.md).
+"""The ``rtverify`` command: simulate, design, certify and limit one case, or reproduce and
+refute the whole study.
 
 Every command that computes numbers accepts ``--json`` and then prints exactly one JSON object
-on stdout (SI units). Bad arguments exit with status 2 and a one-line message on stderr that
-names the argument.
+on stdout (SI units); without it a short human-readable summary. Bad arguments exit with
+status 2 and a one-line message on stderr that names the argument. Heavy libraries are
+imported inside the commands that use them, so a one-case command starts quickly.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import argparse
 import math
 import sys
 import time
+from pathlib import Path
 
 from rtverify import _io
 
@@ -83,12 +86,26 @@ def _study_params(args):
         raise UsageError(f"argument --theta2: {exc}") from None
 
 
+#: δ = DELTA_FACTOR · ω0 is the PD's default tame-differentiator pole (the value of
+#: ``rtverify.design.DEFAULT_DELTA_FACTOR``, kept here so that no design import is needed).
+DELTA_FACTOR = 1e3
+
+
+def _delta_used(kind, omega0, delta):
+    """The δ (rad/s) a PD command actually uses (None for H∞/H2 or without ω0)."""
+    if kind != "pd":
+        return None
+    if delta is not None:
+        return _io.finite_or_none(delta)
+    return None if omega0 is None else DELTA_FACTOR * omega0
+
+
 def _force_controller(kind: str, omega0: float, delta):
     """The per-axis force controller of ``kind`` designed at ``omega0`` (rtverify.design)."""
     from rtverify.controller import pd_controller
+    if kind == "pd":     # any δ, including ∞ (the ideal PD); no design import needed
+        return pd_controller(omega0, DELTA_FACTOR * omega0 if delta is None else delta), None
     from rtverify.design import design_controller
-    if kind == "pd" and delta is not None:     # any δ, including ∞ (the ideal PD)
-        return pd_controller(omega0, delta), None
     result = design_controller(kind, omega0)
     return result.force_controller, result
 
@@ -151,7 +168,8 @@ def cmd_simulate(args) -> int:
                "max_force_N")
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0, "tau_m_s": args.tau_m,
-        "delta_rad_s": _io.finite_or_none(args.delta), "ideal_derivative": args.delta == math.inf,
+        "delta_rad_s": _delta_used(args.controller, args.omega0, args.delta),
+        "ideal_derivative": args.delta == math.inf,
         "theta2_kg_m": args.theta2, "t_end_s": args.t_end,
         "dt_s": res.dt_s, "order": ctrl.order, "stable": stable, "status": status,
         "diverged_at_s": row["diverged_at_s"], "contact_lost": row["contact_lost"],
@@ -191,7 +209,9 @@ def cmd_design(args) -> int:
     res = design_controller(args.controller, args.omega0, **options)
     K = res.controller
     payload = {
-        "controller": args.controller, "omega0_rad_s": args.omega0, "order": int(res.order),
+        "controller": args.controller, "omega0_rad_s": args.omega0,
+        "delta_rad_s": _delta_used(args.controller, args.omega0, args.delta),
+        "order": int(res.order),
         "dimension": int(res.dimension), "rho": _io.finite_or_none(res.rho),
         "bandwidth_rad_s": _io.finite_or_none(res.bandwidth_rad_s),
         "achieved_norm": _io.finite_or_none(getattr(res, "achieved_norm", None)),
@@ -246,7 +266,9 @@ def cmd_certify(args) -> int:
     from rtverify.certify import certify_margin
     res = certify_margin(args.controller, args.omega0, delta_rad_s=args.delta)
     payload = {"controller": args.controller, "omega0_rad_s": args.omega0,
-               "delta_rad_s": _io.finite_or_none(args.delta), "tau_max_s": _io.finite_or_none(res.tau_max_s),
+               "delta_rad_s": _delta_used(args.controller, args.omega0, args.delta),
+               "ideal_derivative": args.delta == math.inf,
+               "tau_max_s": _io.finite_or_none(res.tau_max_s),
                "crossing_rad_s": _io.finite_or_none(getattr(res, "crossing_rad_s", None)),
                "certified": bool(res.certified), "method": str(res.method),
                "status": str(getattr(res, "status", ""))}
@@ -280,13 +302,33 @@ def cmd_limit(args) -> int:
         raise UsageError("argument --delta: only applies to --controller pd")
     from rtverify.certify import stability_limit
     res = stability_limit(args.controller, args.tau_m, delta_rad_s=args.delta)
-    keys = ("omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s", "omega0_max_simulated_rad_s",
-            "omega0_max_floquet_rad_s")
+    routes = (("analytic", "omega0_max_analytic_rad_s", "worst frozen configuration, certified"),
+              ("LMI", "omega0_max_lmi_rad_s", "all configurations, tau_m in [min(1/800, tau_m), "
+                                              "tau_m], certified"),
+              ("Floquet", "omega0_max_floquet_rad_s", "nonlinear periodic orbit, |mu| < 1"),
+              ("simulated", "omega0_max_simulated_rad_s", "2 s runs, whole-period growth test"),
+              ("no lagged comp.", "omega0_max_no_lagged_compensation_rad_s",
+               "analytic, force compensation without drive lag (counterfactual)"))
     payload = {"controller": args.controller, "tau_m_s": args.tau_m,
-               "delta_rad_s": _io.finite_or_none(args.delta),
-               **{k: _io.finite_or_none(getattr(res, k, None)) for k in keys}}
-    lines = [f"{args.controller} at tau_m = {args.tau_m:g} s:"] + [
-        f"  {k} = {payload[k]}" for k in keys]
+               **{k: _io.finite_or_none(getattr(res, k, None)) for _, k, _ in routes}}
+    if args.controller == "pd":
+        if args.delta is None:          # δ = 10³ ω0 at every ω0 tried: δ at each limit
+            payload["delta_factor"] = DELTA_FACTOR
+            payload["delta_at_limit_rad_s"] = {
+                k.replace("omega0_max_", "").replace("_rad_s", ""):
+                    None if payload[k] is None else DELTA_FACTOR * payload[k]
+                for _, k, _ in routes}
+        else:
+            payload["delta_rad_s"] = _io.finite_or_none(args.delta)
+            payload["ideal_derivative"] = args.delta == math.inf
+    payload["wall_s"] = _io.finite_or_none(getattr(res, "wall_s", None))
+    dtxt = ("" if args.controller != "pd" else
+            " (delta = 1e3 x omega0)" if args.delta is None else f" (delta = {args.delta:g} rad/s)")
+    lines = [f"{args.controller}{dtxt} at tau_m = {args.tau_m:g} s: largest stable omega0",
+             f"  {'route':<16} {'omega0_max (rad/s)':>18}  what it covers"]
+    for name, k, what in routes:
+        v = payload[k]
+        lines.append(f"  {name:<16} {'-' if v is None else f'{v:.1f}':>18}  {what}")
     _emit(args, payload, lines)
     return 0
 
@@ -311,11 +353,20 @@ def cmd_reproduce(args) -> int:
     except SchedulerError as exc:
         raise UsageError(f"argument --scheduler: {exc}") from None
     payload = result.summary()
+    out = Path(args.out).resolve()
+    payload["out_dir"] = str(out)
     report = payload.get("report") or {}
-    lines = [f"reproduced the study into {payload['out_dir']} in {payload['total_s']:.1f} s "
+    if report.get("pdf"):
+        report["pdf"] = str((out / report["pdf"]).resolve())
+    lines = [f"reproduced the study into {out} in {payload['total_s']:.1f} s "
              f"({payload['n_scenarios']} scenarios)",
              f"report: {report.get('status')}" + (f" ({report.get('message')})"
                                                   if report.get("message") else "")]
+    if report.get("pdf"):
+        lines.append(f"  PDF      {report['pdf']}")
+    for what, sub in (("tables", "results"), ("figures", "figures"), ("LaTeX", "report"),
+                      ("cache", "cache")):
+        lines.append(f"  {what:<8} {out / sub}")
     lines += [f"  claim {c['claim_id']}: {c['verdict']}" for c in payload.get("claims", [])]
     _emit(args, payload, lines)
     return 0
@@ -347,88 +398,186 @@ def cmd_refute(args) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
     _check_out_dir(args.out)
-    summary = refute(args.out, jobs=args.jobs)
-    payload = summary if isinstance(summary, dict) else {"out": str(args.out)}
-    _emit(args, payload, [_io.dumps(payload, indent=2)])
+    summary = refute(args.out, jobs=args.jobs, progress=not args.json)
+    out = Path(args.out).resolve()
+    payload = dict(summary, out_dir=str(out))
+    payload["files"] = {k: (str(out / v) if k != "figure_error" else v)
+                        for k, v in (summary.get("files") or {}).items()}
+    _emit(args, payload, refute_summary_lines(payload))
     return 0
+
+
+def _fmt(x, spec, scale=1.0):
+    try:
+        v = float(x) * scale
+    except (TypeError, ValueError):
+        return "-"
+    return format(v, spec) if math.isfinite(v) else "-"
+
+
+def refute_summary_lines(summary: dict) -> list[str]:
+    """The human-readable summary of ``rtverify refute``: verdict, ranking table, files."""
+    v = summary.get("verdict") or {}
+    lines = [f"refutation: {'REFUTED' if v.get('refuted') else 'not refuted'} "
+             f"({summary.get('n_qualified', '?')} of {summary.get('n_members', '?')} designs "
+             f"qualified; {_fmt((summary.get('timings_s') or {}).get('total'), '.0f')} s)"]
+    if v.get("text"):
+        lines.append(f"  {v['text']}")
+    vb = summary.get("verdict_bandwidth") or {}
+    if vb.get("text"):
+        lines.append(f"  at the baseline's bandwidth: {vb['text']}")
+    rows = summary.get("ranking") or []
+    if rows:
+        names = [(r.get("label") or r.get("member_id") or r.get("candidate", "?"))
+                 + (" [baseline]" if r.get("baseline") else "") for r in rows]
+        w = max(6, *map(len, names))
+        lines += ["", f"  {'rank':>4}  {'design':<{w}} {'order':>5} {'RMS force (N)':>13} "
+                      f"{'RMS pos. (um)':>13} {'tau_max (ms)':>12} {'w_b (rad/s)':>11}"]
+        for r, name in zip(rows, names):
+            lines.append(f"  {r.get('rank', ''):>4}  {name:<{w}} {r.get('order', ''):>5} "
+                         f"{_fmt(r.get('worst_rms_force_N'), '.3f'):>13} "
+                         f"{_fmt(r.get('worst_rms_position_m'), '.1f', 1e6):>13} "
+                         f"{_fmt(r.get('tau_max_s'), '.2f', 1e3):>12} "
+                         f"{_fmt(r.get('bandwidth_rad_s'), '.0f'):>11}")
+    files = summary.get("files") or {}
+    if files:
+        lines += ["", f"  outputs in {summary.get('out_dir')}:"]
+        lines += [f"    {k:<28} {p}" for k, p in files.items()]
+    c = summary.get("cache") or {}
+    if c:
+        lines.append(f"  cache {Path(summary.get('out_dir', '.')) / 'cache'}: "
+                     f"{c.get('hits', 0)} hits, {c.get('misses', 0)} misses")
+    return lines
+
+
+_EPILOG = ("Every number is in SI units (rad/s, s, N, m). Examples:\n"
+           "  rtverify simulate --controller pd --omega0 400 --tau-m 0.0025\n"
+           "  rtverify limit --controller hinf --tau-m 0.0025\n"
+           "  rtverify reproduce --out out")
+
+_JSON_HELP = "print exactly one JSON object (SI units) instead of the summary"
+_KIND_HELP = ("force controller of the paper: pd (PD with tame differentiator), hinf (H-inf "
+              "mixed sensitivity), h2 (central H-inf at gamma = 1e3), designed at --omega0")
+_FILE_HELP = ('JSON file {"A","B","C","D"} of any SISO force controller (input e_F in N, '
+              "output v, SI units; e.g. the output of `rtverify design --json`) instead of "
+              "--controller")
+_DELTA_HELP = ("tame-differentiator pole of the PD (rad/s; inf = ideal PD; default 1e3 x "
+               "omega0); only with --controller pd")
+_OMEGA0_HELP = "design frequency omega0 (rad/s, in [1e-3, 1e7])"
+_TAU_HELP = "drive time constant tau_m (s, in [1e-9, 10]); the paper's nominal value is 1/400"
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rtverify`` command."""
-    p = _Parser(prog="rtverify", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = _Parser(prog="rtverify", formatter_class=argparse.RawDescriptionHelpFormatter,
+                description="Verifier for robust force control of an RT robot: simulate, "
+                            "design, certify and limit one case, or reproduce and refute the "
+                            "paper's study.", epilog=_EPILOG)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser,
+                           metavar="COMMAND", help="one of the commands below; "
+                                                   "`rtverify COMMAND --help` for its options")
 
-    def _controller_args(sp):
-        sp.add_argument("--controller", choices=CONTROLLERS, default=None,
-                        help="force controller kind")
-        sp.add_argument("--controller-file", default=None, metavar="PATH",
-                        help='JSON {"A","B","C","D"} of any SISO force controller (e_F in N '
-                             "-> v, SI units) instead of --controller")
-        sp.add_argument("--json", action="store_true", help="print one JSON object")
-
-    def common(sp, *, controller=True):
-        if controller:
-            sp.add_argument("--controller", required=True, choices=CONTROLLERS,
-                            help="force controller kind")
-        sp.add_argument("--json", action="store_true", help="print one JSON object")
-
-    s = sub.add_parser("simulate", help="simulate the hybrid closed loop for 2 s")
-    _controller_args(s)
+    s = sub.add_parser("simulate", help="simulate the nonlinear hybrid closed loop (2 s) and "
+                                        "print its status and RMS errors",
+                       description="Simulate the nonlinear hybrid closed loop of the paper's "
+                                   "task and print its status and RMS errors.")
+    s.add_argument("--controller", choices=CONTROLLERS, default=None, help=_KIND_HELP)
+    s.add_argument("--controller-file", default=None, metavar="PATH", help=_FILE_HELP)
     s.add_argument("--omega0", type=_positive("--omega0"), default=None,
-                   help="design frequency (rad/s), with --controller")
-    s.add_argument("--tau-m", required=True, type=_positive("--tau-m"),
-                   help="drive time constant (s)")
+                   help=_OMEGA0_HELP + ", with --controller")
+    s.add_argument("--tau-m", required=True, type=_positive("--tau-m"), help=_TAU_HELP)
     s.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
-                   help="tame-differentiator pole of the PD (rad/s; inf = ideal PD)")
-    s.add_argument("--t-end", type=_positive("--t-end"), default=2.0, help="horizon (s)")
-    s.add_argument("--dt", type=_positive("--dt"), default=None, help="fixed step (s)")
+                   help=_DELTA_HELP)
+    s.add_argument("--t-end", type=_positive("--t-end"), default=2.0,
+                   help="simulated horizon (s, default 2: two task periods)")
+    s.add_argument("--dt", type=_positive("--dt"), default=None,
+                   help="fixed RK4 step (s, default 2e-4)")
     s.add_argument("--theta2", type=_finite("--theta2"), default=10.0,
-                   help="theta2 (kg m), Table 1 value 10 by default")
+                   help="inertia parameter theta2 of the rotational joint (kg m; default 10, "
+                        "the paper's Table 1; 5 is m l / 2 of its formula (3))")
+    s.add_argument("--json", action="store_true", help=_JSON_HELP)
     s.set_defaults(func=cmd_simulate)
 
-    d = sub.add_parser("design", help="design a force controller")
-    common(d)
-    d.add_argument("--omega0", required=True, type=_positive("--omega0"))
-    d.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+    d = sub.add_parser("design", help="design a force controller and print its realisation",
+                       description="Design the paper's PD, H-inf or H2 force controller at "
+                                   "omega0 and print its per-axis realisation (A, B, C, D).")
+    d.add_argument("--controller", required=True, choices=CONTROLLERS, help=_KIND_HELP)
+    d.add_argument("--omega0", required=True, type=_positive("--omega0"), help=_OMEGA0_HELP)
+    d.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
+                   help="tame-differentiator pole of the PD (rad/s, finite; default 1e3 x "
+                        "omega0); only with --controller pd")
+    d.add_argument("--json", action="store_true", help=_JSON_HELP)
     d.set_defaults(func=cmd_design)
 
     c = sub.add_parser("certify", help="certified drive-lag margin tau_max, or the decided "
-                                       "robust-stability answer for a controller file")
+                                       "robust-stability answer for a controller file",
+                       description="With --controller: the largest drive time constant "
+                                   "tau_max the loop tolerates at its worst frozen "
+                                   "configuration, certified in exact arithmetic. With "
+                                   "--controller-file: certified / unstable / not_certified "
+                                   "over a tau_m range and every configuration.")
     c.add_argument("--controller", choices=CONTROLLERS, default=None,
-                   help="force controller kind (with --omega0)")
+                   help=_KIND_HELP + " (with --omega0)")
     c.add_argument("--controller-file", default=None, metavar="PATH",
-                   help='JSON {"A","B","C","D"} of any SISO force controller (e_F in N -> v, '
-                        "SI units); decides certified / unstable / not_certified over the "
-                        "tau_m range and all configurations")
+                   help=_FILE_HELP + "; decides certified / unstable / not_certified over the "
+                                     "tau_m range and all configurations")
     c.add_argument("--tau-m-range", nargs=2, type=_positive("--tau-m-range"), default=None,
                    metavar=("LO", "HI"), help="drive time-constant range (s), default "
                                               "1/800 1/200 (with --controller-file)")
-    c.add_argument("--json", action="store_true", help="print one JSON object")
     c.add_argument("--omega0", type=_positive("--omega0"), default=None,
-                   help="design frequency (rad/s), with --controller")
+                   help=_OMEGA0_HELP + ", with --controller")
     c.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
-                   help="tame-differentiator pole of the PD (rad/s)")
+                   help=_DELTA_HELP)
+    c.add_argument("--json", action="store_true", help=_JSON_HELP)
     c.set_defaults(func=cmd_certify)
 
-    lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant; for "
-                                       "a controller file, the largest certified tau_m")
-    _controller_args(lim)
+    lim = sub.add_parser("limit", help="largest stable omega0 at a drive time constant, by "
+                                       "four routes; for a controller file, the largest "
+                                       "certified tau_m",
+                         description="Largest stable design frequency omega0 at a drive time "
+                                     "constant tau_m: analytic (worst frozen configuration, "
+                                     "certified), LMI (all configurations), Floquet "
+                                     "(nonlinear periodic orbit) and simulated. Takes about a "
+                                     "minute.")
+    lim.add_argument("--controller", choices=CONTROLLERS, default=None, help=_KIND_HELP)
+    lim.add_argument("--controller-file", default=None, metavar="PATH", help=_FILE_HELP)
     lim.add_argument("--tau-m", type=_positive("--tau-m"), default=None,
-                     help="drive time constant (s), with --controller")
-    lim.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None)
+                     help=_TAU_HELP + "; with --controller")
+    lim.add_argument("--delta", type=_positive("--delta", allow_inf=True), default=None,
+                     help="tame-differentiator pole of the PD (rad/s; inf = ideal PD; default "
+                          "1e3 x each omega0 tried); only with --controller pd")
+    lim.add_argument("--json", action="store_true", help=_JSON_HELP)
     lim.set_defaults(func=cmd_limit)
 
-    r = sub.add_parser("reproduce", help="reproduce the paper's study (figures, tables, PDF)")
-    common(r, controller=False)
-    r.add_argument("--out", default="out", help="output directory")
-    r.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    r.add_argument("--scheduler", default=None, help="dask.distributed scheduler address")
+    r = sub.add_parser("reproduce", help="reproduce the paper's study (figures, tables, PDF)",
+                       description="Reproduce the paper's study: sweeps, certified margins, "
+                                   "figures, LaTeX tables and (with latexmk) the PDF report, "
+                                   "all under --out. The row cache lives in OUT/cache, so a "
+                                   "re-run into the same directory only computes what changed.")
+    r.add_argument("--out", default="out",
+                   help="output directory (default: out); results/, figures/, report/, "
+                        "cache/ and timings.json are written there")
+    r.add_argument("--jobs", type=int, default=None,
+                   help="local worker processes (>= 1; default: all cores)")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="dask.distributed scheduler address (e.g. tcp://host:8786); the "
+                        "sweeps run on that cluster instead of local processes")
+    r.add_argument("--json", action="store_true", help=_JSON_HELP)
     r.set_defaults(func=cmd_reproduce)
 
-    f = sub.add_parser("refute", help="the certified attempt to refute the paper's conclusion")
-    common(f, controller=False)
-    f.add_argument("--out", default="out/refute", help="output directory")
-    f.add_argument("--jobs", type=int, default=None)
+    f = sub.add_parser("refute", help="the certified attempt to refute the paper's conclusion",
+                       description="Design, certify and simulate every registered candidate, "
+                                   "rank the qualified ones and write the ranking CSVs, the "
+                                   "LaTeX table and section and the figure under --out "
+                                   "(cache in OUT/cache). Takes about 4 minutes cold on 2 "
+                                   "cores, seconds from the cache.")
+    f.add_argument("--out", default="out/refute",
+                   help="output directory (default: out/refute; `reproduce --out out` then "
+                        "includes its section)")
+    f.add_argument("--jobs", type=int, default=None,
+                   help="worker processes for the certificates and simulations (>= 1; "
+                        "default: all usable cores)")
+    f.add_argument("--json", action="store_true", help=_JSON_HELP)
     f.set_defaults(func=cmd_refute)
     return p
 

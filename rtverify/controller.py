@@ -9,9 +9,9 @@ or discrete-time system.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from rtverify._validate import check_positive
@@ -97,7 +97,7 @@ class ForceController:
             raise ValueError("`sys` must be a continuous-time system (dt = 0)")
         return cls(A=A, B=B, C=C, D=D.reshape(-1)[0] if D.size else 0.0, name=name)
 
-    def to_statespace(self, *, name: str | None = None) -> control.StateSpace:
+    def to_statespace(self, *, name: str | None = None) -> "control.StateSpace":  # noqa: F821
         """The controller as a ``control.StateSpace`` with input ``e_F`` and output ``v``.
 
         Raises
@@ -108,6 +108,8 @@ class ForceController:
         if self.D_dot != 0:
             raise ValueError("the ideal PD (D_dot != 0, delta = inf) is improper and has no "
                              "state-space realisation; use a finite `delta_rad_s`")
+        import control
+
         n = self.order
         return control.ss(self.A, self.B.reshape(n, 1), self.C.reshape(1, n),
                           [[self.D]], inputs=["e_F"], outputs=["v"],
@@ -183,7 +185,10 @@ def as_force_controller(controller, *, name: str | None = None) -> ForceControll
     fc = getattr(controller, "force_controller", None)
     if isinstance(fc, ForceController):
         return as_force_controller(fc, name=name)
-    if isinstance(controller, control.TransferFunction):
+    # python-control is imported only where it is used: a python-control object can only
+    # exist once the package has been imported, so look it up instead of importing it
+    control = sys.modules.get("control")
+    if control is not None and isinstance(controller, control.TransferFunction):
         _check_siso_ct(controller)
         num = np.trim_zeros(np.atleast_1d(np.asarray(controller.num[0][0], float)), "f")
         den = np.trim_zeros(np.atleast_1d(np.asarray(controller.den[0][0], float)), "f")
@@ -192,7 +197,7 @@ def as_force_controller(controller, *, name: str | None = None) -> ForceControll
                              f"denominator degree {den.size - 1})")
         label = name or _sys_name(controller)
         return ForceController.from_statespace(control.ss(controller), name=label)
-    if isinstance(controller, control.StateSpace):
+    if control is not None and isinstance(controller, control.StateSpace):
         _check_siso_ct(controller)
         return ForceController.from_statespace(controller, name=name or _sys_name(controller))
     if isinstance(controller, (tuple, list)) and len(controller) == 4:
@@ -209,12 +214,14 @@ def as_force_controller(controller, *, name: str | None = None) -> ForceControll
                     f"(DesignResult), got {type(controller).__name__}")
 
 
-def _check_siso_ct(sys) -> None:
-    if sys.ninputs != 1 or sys.noutputs != 1:
+def _check_siso_ct(lti) -> None:
+    import control
+
+    if lti.ninputs != 1 or lti.noutputs != 1:
         raise ValueError(f"`controller` must be SISO (input e_F, output v), got "
-                         f"{sys.ninputs} inputs and {sys.noutputs} outputs")
-    if not control.isctime(sys, strict=False) or (sys.dt not in (0, None)):
-        raise ValueError(f"`controller` must be continuous-time (dt = 0), got dt = {sys.dt!r}")
+                         f"{lti.ninputs} inputs and {lti.noutputs} outputs")
+    if not control.isctime(lti, strict=False) or (lti.dt not in (0, None)):
+        raise ValueError(f"`controller` must be continuous-time (dt = 0), got dt = {lti.dt!r}")
 
 
 def _sys_name(sys) -> str:

@@ -520,8 +520,8 @@ def stability_limit(kind: str, tau_m_s: float, delta_rad_s: float | None = None,
     if simulate:
         lims, _ = omega0_limit_simulated(
             [{"kind": kind, "tau_m_s": tau, "delta_rad_s": delta_rad_s,
-              "design_options": design_options, "bracket": (0.963 * fl, 1.06 * fl)}],
-            params=params, n_grid=21)
+              "design_options": design_options, "bracket": (0.985 * fl, 1.015 * fl)}],
+            params=params, n_grid=16)     # the stability table's grid: the same number
         sim = lims[0]
     return LimitResult(kind=kind, tau_m_s=tau, delta_rad_s=delta_rad_s,
                        omega0_max_analytic_rad_s=an, omega0_max_lmi_rad_s=lmi,

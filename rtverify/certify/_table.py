@@ -152,8 +152,10 @@ def stability_table(kinds=("pd", "hinf", "h2"), taus_s=PAPER_TAUS_S, *,
         t1 = time.perf_counter()
         lmi_args = [(k, t, a) for (k, t), a in zip(cases, an)]
         lmi_f = pool.map(_lmi_job, lmi_args) if pool else None
+        # the accuracy of omega0_limit_floquet (the `limit` command): same table, same number
         fl = floquet_limits_batched([{"kind": k, "tau_m_s": t, "bracket": (0.95 * a, 1.25 * a)}
-                                     for (k, t), a in zip(cases, an)])
+                                     for (k, t), a in zip(cases, an)],
+                                    n_grid=8, n_steps=400, newton_iterations=3)
         timing["floquet_s"] = time.perf_counter() - t1
         if verbose:
             print(f"floquet: {timing['floquet_s']:.2f} s", flush=True)

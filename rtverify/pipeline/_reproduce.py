@@ -19,6 +19,7 @@ from rtverify.report._paper import (design_summary, make_fig05, make_fig06_07_08
                                     make_fig11_12, make_fig_stability, make_tables)
 from rtverify._io import atomic_write_text
 from rtverify.study._claims import check_claims
+from rtverify.study._sensitivity import cached_eps_w2_sensitivity
 from rtverify.study._config import StudyConfig, load_config
 from rtverify.study._spec import ScenarioSpec
 from rtverify.study._study import certified_margins, run_study
@@ -40,6 +41,8 @@ class ReproduceResult:
         parts of an overlapped stage (not added to the total).
     results : DataFrame
         All sweep rows (``sweep`` and ``variant`` columns).
+    sensitivity : dict
+        The ε / W2 sensitivity (``rtverify.study._sensitivity``), for the ``eps_w2`` claim.
     claims : DataFrame
         ``claim_id``, ``claim``, ``evidence``, ``verdict``.
     report : ReportBuild
@@ -52,6 +55,7 @@ class ReproduceResult:
     results: pd.DataFrame | None = None
     designs: pd.DataFrame | None = None
     certified: pd.DataFrame | None = None
+    sensitivity: dict | None = None
     claims: pd.DataFrame | None = None
     report: ReportBuild | None = None
     figures: list = field(default_factory=list)
@@ -154,8 +158,9 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
             side_times[name] = time.perf_counter() - t0
 
     with stage("sweeps+certify+time_response"):
-        with ThreadPoolExecutor(max_workers=2) as side:
+        with ThreadPoolExecutor(max_workers=3) as side:
             f_cert = side.submit(timed, "certify", certified_margins, cfg, cache_dir=cache)
+            f_sens = side.submit(timed, "eps_w2", cached_eps_w2_sensitivity, cache)
             f_tr = side.submit(timed, "time_response", time_response, time_response_specs(cfg),
                                record_stride=(cfg.time_response or {}).get("record_stride", 10),
                                cache_dir=cache)
@@ -165,15 +170,16 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
             side_times["sweeps"] = time.perf_counter() - t0
             R.certified = f_cert.result()
             responses = f_tr.result()
+            R.sensitivity = f_sens.result()
         write_table(R.results, res_dir / "sweeps")
         for name, g in R.results.groupby("sweep", sort=False):
             write_table(g, res_dir / f"sweep_{name}", parquet=False)
         write_table(R.certified, res_dir / "certified_margins")
-    for k in ("sweeps", "certify", "time_response"):
+    for k in ("sweeps", "certify", "time_response", "eps_w2"):
         R.stage_times_s[f"  {k} (overlapped)"] = side_times.get(k, float("nan"))
         log(f"[reproduce]   {k}: {side_times.get(k, float('nan')):.1f} s (overlapped)")
     with stage("claims"):
-        R.claims = check_claims(R.results, R.designs, R.certified)
+        R.claims = check_claims(R.results, R.designs, R.certified, R.sensitivity)
         write_table(R.claims, res_dir / "claims", parquet=False)
     with stage("figures"):
         R.figures += make_fig05(ctrls, fig_dir, w0)

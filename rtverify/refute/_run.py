@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
+from rtverify._progress import progress_bar
 
 from lmi.bisection import bisect_boundary
 from rtverify import _io
@@ -326,7 +326,7 @@ def _simulate_all(jobs_list, params, opt_kw, cache, salt, jobs, progress, desc):
 
 
 def _bar(total, desc, progress):
-    return tqdm(total=total, desc=desc, unit="run", leave=False, disable=not progress)
+    return progress_bar(total, desc, enabled=progress, unit="run")
 
 
 # ============================================================================ disturbance

@@ -25,7 +25,12 @@ CLAIMS = {
     "monotone_tau": "RMS errors grow monotonically with τ_m (H∞, ω0 = 400 rad/s; Figs. 11-12)",
     "dimensions": "Controller dimensions 2, 6, 8 for PD, H∞, H2 (§4)",
     "theta2": "Sensitivity to θ2 (Table 1: 10 kg m; formula (3): 5 kg m) -- no claim in the paper",
+    "eps_w2": "The small weights ε and W2 have no perceptible influence (§4)",
 }
+
+#: "Perceptible": a change above 1 % of the RMS force error or of |K(jω)| in the loop's
+#: band 0.1–10 ω0, for one decade of ε or W2 either side of the default.
+_PERCEPTIBLE_PCT = 1.0
 
 _SEVERAL = (1.0, 10.0)   # "several" = between 1 and 10 units
 _APPROX = (2.0 / 3.0, 1.5)  # "≈": ratio within a factor 1.5
@@ -269,8 +274,40 @@ def _theta2(th, labels):
                 "sensitivity (informational)")
 
 
+def _eps_w2(sens):
+    if not sens or not sens.get("rows"):
+        return _row("eps_w2", "no ε/W2 sensitivity results", "not checked")
+    d = sens["defaults"]
+    loop_band = next(i for i, (lo, hi) in enumerate(sens["bands_rel"])
+                     if lo <= 1.0 <= hi)
+    ev, bad = [], []
+    for param, name in (("eps_rel", "ε"), ("w2_rel", "W2")):
+        rows = [r for r in sens["rows"] if r["varied"] == param and r.get("bands")
+                and not r["is_default"] and (math.isclose(r["value_rel"], 10 * d[param])
+                                             or math.isclose(r["value_rel"], 0.1 * d[param]))]
+        if not rows:
+            continue
+        k = max(r["bands"][loop_band]["magnitude_pct"] for r in rows)
+        lo_band = max(r["bands"][0]["magnitude_pct"] for r in rows)
+        rms = max(abs(r[f"theta2_{t:g}"]["rms_force_change_pct"] or 0.0)
+                  for r in rows for t in sens["theta2s_kg_m"])
+        ev.append(f"{name} ×10 / ÷10: |K| in {sens['bands_rel'][loop_band][0]:g}–"
+                  f"{sens['bands_rel'][loop_band][1]:g} ω0 ±{k:.2g} %, below "
+                  f"{sens['bands_rel'][0][1]:g} ω0 up to {lo_band:.3g} %, RMS force error "
+                  f"±{rms:.2g} %")
+        if k > _PERCEPTIBLE_PCT or rms > _PERCEPTIBLE_PCT:
+            bad.append(name)
+    if not ev:
+        return _row("eps_w2", "no decade around the default in the results", "not checked")
+    text = ("; ".join(ev) + f" (perceptible: > {_PERCEPTIBLE_PCT:g} % of the RMS force error "
+            f"or of |K| near ω0)")
+    return _row("eps_w2", text, "reproduced" if not bad else
+                "partly: perceptible for " + ", ".join(bad))
+
+
 def check_claims(results: pd.DataFrame, designs: pd.DataFrame | None = None,
-                 certified: pd.DataFrame | None = None) -> pd.DataFrame:
+                 certified: pd.DataFrame | None = None, sensitivity: dict | None = None
+                 ) -> pd.DataFrame:
     """Check the paper's claims against a study's results.
 
     Parameters
@@ -281,6 +318,9 @@ def check_claims(results: pd.DataFrame, designs: pd.DataFrame | None = None,
         Design summary (``controller``, ``label``, ``order``, ``dimension``).
     certified : DataFrame, optional
         :func:`certified_margins` output.
+    sensitivity : dict, optional
+        :func:`rtverify.study._sensitivity.eps_w2_sensitivity` output (the ``eps_w2`` claim;
+        "not checked" without it).
 
     Returns
     -------
@@ -292,5 +332,6 @@ def check_claims(results: pd.DataFrame, designs: pd.DataFrame | None = None,
     tau = results[results["sweep"] == "tau"]
     th = results[results["sweep"] == "theta2"]
     rows = [_magnitudes(om, labels), _ranking(om, labels), _limit(om, labels, certified),
-            _monotone(tau, labels), _dimensions(designs), _theta2(th, labels)]
+            _monotone(tau, labels), _dimensions(designs), _theta2(th, labels),
+            _eps_w2(sensitivity)]
     return pd.DataFrame(rows, columns=["claim_id", "claim", "evidence", "verdict"])

@@ -5,15 +5,14 @@ from __future__ import annotations
 import io
 import math
 import os
-import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from rtverify._io import atomic_write_bytes
+from rtverify._progress import progress_bar
 from rtverify.study._cache import RowCache
 from rtverify.study._evaluate import (CACHEABLE, RESULT_COLUMNS, Chunk, evaluate_chunk,
                                       factory_salt)
@@ -152,8 +151,7 @@ def run_sweep(specs: Sequence[ScenarioSpec], *, cache_dir: str | os.PathLike | N
 
 
 def _progress(total: int, desc: str, enabled: bool):
-    return tqdm(total=total, desc=desc, unit="scenario", file=sys.stderr, leave=False,
-                disable=not enabled)
+    return progress_bar(total, desc, enabled=enabled, unit="scenario")
 
 
 def write_table(df: pd.DataFrame, path: str | os.PathLike, *, parquet: bool = True) -> list[Path]:

@@ -79,3 +79,36 @@ def test_missing_controllers_not_checked():
     assert v["ranking"] == "not checked"
     assert v["monotone_tau"].startswith("not checked")
     assert v["dimensions"].startswith("not checked")
+
+
+def _sensitivity(k_loop_pct, rms_pct):
+    """Synthetic ε/W2 results: every non-default row changes |K| near ω0 by ``k_loop_pct``
+    and the RMS force error by ``rms_pct``."""
+    bands = [[1e-5, 1e-2], [1e-2, 1e-1], [1e-1, 1e1], [1e1, 1e2], [1e2, 1e5]]
+    rows = []
+    for param in ("eps_rel", "w2_rel"):
+        for v in (1e-5, 1e-4, 1e-3, 1e-2):
+            default = v == 1e-4
+            change = 0.0 if default else (10.0 if v == 1e-2 else 1.0)
+            rows.append({"kind": "hinf", "varied": param, "value_rel": v, "is_default": default,
+                         "design_ok": True, "rho_change_pct": 0.0,
+                         "bands": [{"band_rel": b, "magnitude_pct": change * (
+                             k_loop_pct if b[0] == 1e-1 else 500.0), "phase_deg": 1.0}
+                             for b in bands],
+                         "theta2_5": {"status": "stable", "rms_force_change_pct": change * rms_pct},
+                         "theta2_10": {"status": "stable",
+                                       "rms_force_change_pct": -change * rms_pct}})
+    return {"defaults": {"eps_rel": 1e-4, "w2_rel": 1e-4}, "bands_rel": bands,
+            "theta2s_kg_m": [5.0, 10.0], "rows": rows}
+
+
+def test_eps_w2_claim_follows_the_evidence():
+    res = pd.DataFrame(omega_sweep() + tau_sweep())
+    c = check_claims(res, DESIGNS, certified(), _sensitivity(0.3, 0.4))
+    row = c.set_index("claim_id").loc["eps_w2"]
+    assert row["verdict"] == "reproduced"          # only the 10⁻² rows (not ×10) change a lot
+    assert "±0.3 %" in row["evidence"] and "±0.4 %" in row["evidence"]
+    c = check_claims(res, DESIGNS, certified(), _sensitivity(0.3, 1.3))
+    assert c.set_index("claim_id").loc["eps_w2", "verdict"] == "partly: perceptible for ε, W2"
+    c = check_claims(res, DESIGNS, certified())
+    assert c.set_index("claim_id").loc["eps_w2", "verdict"] == "not checked"

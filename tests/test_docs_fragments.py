@@ -1,0 +1,109 @@
+"""Every generated number of README.md and docs/*.md equals its results file, and the results
+files are from the current code (recomputed here where that is cheap).
+
+The fragments are the Markdown between ``<!-- name -->`` and ``<!-- /name -->``, rendered by
+``rtverify.report._docs`` from ``docs/data/*.json``; ``python experiments/update_docs.py``
+rewrites them.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import shutil
+
+import pytest
+
+from rtverify.report import _docs
+from rtverify.report._docs import (FRAGMENTS, ROOT, check_text, doc_files, fragments_in,
+                                   load_results_file, stale_results_files, update_text)
+
+
+def _experiment(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("path", doc_files(), ids=lambda p: p.name)
+def test_every_fragment_equals_its_rendering(path):
+    problems = check_text(path.read_text())
+    assert not problems, "\n".join(problems) + "\n(run python experiments/update_docs.py)"
+
+
+def test_every_registered_fragment_is_used():
+    used = {name for p in doc_files() for name, _, _ in fragments_in(p.read_text())}
+    assert used == set(FRAGMENTS)
+
+
+def test_results_files_are_from_the_current_code():
+    assert not stale_results_files(), "\n".join(stale_results_files())
+
+
+def test_an_altered_number_fails_the_check(tmp_path):
+    """Fixture: a copy of the README with one digit of a generated table changed."""
+    text = (ROOT / "README.md").read_text()
+    name, body, _ = next(f for f in fragments_in(text) if f[0] == "stability-table")
+    row = next(ln for ln in body.splitlines() if ln.strip().startswith("| PD | 1/400"))
+    cells = row.split("|")
+    cells[3] = f" {int(cells[3]) + 1} "            # the analytic limit, one rad/s off
+    altered = text.replace(row, "|".join(cells))
+    assert altered != text
+    (tmp_path / "README.md").write_text(altered)
+    problems = check_text((tmp_path / "README.md").read_text())
+    assert len(problems) == 1 and "'stability-table'" in problems[0]
+    # update_text repairs it, and leaves everything outside the markers alone
+    assert update_text(altered) == text
+
+
+def test_a_stale_results_file_is_detected(tmp_path, monkeypatch):
+    """Fixture: a results file whose recorded code version is not the current one."""
+    (tmp_path / "docs" / "data").mkdir(parents=True)
+    for data in {f.data for f in FRAGMENTS.values()}:
+        shutil.copy(ROOT / data, tmp_path / data)
+    raw = json.loads((tmp_path / _docs._STAB).read_text())
+    raw["code_version"] = "0" * 64
+    (tmp_path / _docs._STAB).write_text(json.dumps(raw))
+    stale = stale_results_files(tmp_path)
+    assert len(stale) == 1 and "stability_table.py" in stale[0]
+
+
+def test_code_version_ignores_docstrings_and_comments(tmp_path):
+    a = tmp_path / "a.py"
+    a.write_text('"""doc."""\n# comment\nx = 1\n')
+    b = tmp_path / "b.py"
+    b.write_text('"""other doc."""\nx = 1  # other\n')
+    c = tmp_path / "c.py"
+    c.write_text('"""doc."""\nx = 2\n')
+    n = _docs._normalised_source
+    assert n(a) == n(b) != n(c)
+
+
+def test_delta_evidence_recomputed():
+    """The δ evidence is cheap: recompute it and compare with its results file."""
+    mod = _experiment("delta_evidence")
+    stored = load_results_file(ROOT / "docs" / "data" / "delta_evidence.json")["rows"]
+    fresh = mod.compute()
+    assert len(stored) == len(fresh)
+    for s, f in zip(stored, fresh):
+        assert (s["omega0_rad_s"], s["delta_rad_s"]) == (f["omega0_rad_s"], f["delta_rad_s"])
+        assert s["status"] == f["status"] and s["contact_lost"] == f["contact_lost"]
+        for k in ("rms_position_m", "rms_force_N", "max_force_N"):
+            assert math.isclose(s[k], f[k], rel_tol=1e-9), (k, s, f)
+
+
+def test_design_table_recomputed():
+    """Designs are cheap: recompute the first and last ω0 and compare the printed cells."""
+    from rtverify.design import design_controller
+
+    stored = load_results_file(ROOT / "docs" / "data" / "design_table.json")["rows"]
+    for w0 in (stored[0]["omega0_rad_s"], stored[-1]["omega0_rad_s"]):
+        for kind in ("pd", "hinf", "h2"):
+            s = next(r for r in stored if r["omega0_rad_s"] == w0 and r["kind"] == kind)
+            r = design_controller(kind, w0)
+            fresh = {"kind": kind, "rho": r.rho, "order": r.order, "dimension": r.dimension,
+                     "bandwidth_ratio": r.bandwidth_rad_s / w0,
+                     "achieved_norm": r.achieved_norm, "norm_kind": r.norm_kind}
+            assert _docs.design_row_cells(s) == _docs.design_row_cells(fresh)
