@@ -105,9 +105,8 @@ def _force_controller(kind: str, omega0: float, delta):
     from rtverify.controller import pd_controller
     if kind == "pd":     # any δ, including ∞ (the ideal PD); no design import needed
         return pd_controller(omega0, DELTA_FACTOR * omega0 if delta is None else delta), None
-    from rtverify.design import design_controller
-    result = design_controller(kind, omega0)
-    return result.force_controller, result
+    from rtverify.design._store import stored_force_controller     # no synthesis on a hit
+    return stored_force_controller(kind, omega0), None
 
 
 def _file_or_kind(args, *, needs):
@@ -193,35 +192,37 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_design(args) -> int:
-    try:
-        from rtverify.design import design_controller
-    except ImportError:
-        raise UsageError("argument command: 'design' is not yet available") from None
-    import numpy as np
-    options = {}
     if args.delta is not None:
         if args.controller != "pd":
             raise UsageError("argument --delta: only applies to --controller pd")
         if math.isinf(args.delta):
             raise UsageError("argument --delta: design needs a finite delta in (0, inf) rad/s "
                              "(inf, the ideal PD, has no proper realisation to print)")
-        options["delta_rad_s"] = args.delta
-    res = design_controller(args.controller, args.omega0, **options)
-    K = res.controller
+        import numpy as np
+        from rtverify.design import design_controller
+        res = design_controller(args.controller, args.omega0, delta_rad_s=args.delta)
+        d = {"rho": res.rho, "order": res.order, "dimension": res.dimension,
+             "achieved_norm": res.achieved_norm, "bandwidth_rad_s": res.bandwidth_rad_s,
+             "wall_s": res.wall_s, "stored": False,
+             **{m: np.asarray(getattr(res.controller, m)).tolist() for m in "ABCD"}}
+    else:       # the default design: from the design store (the unit design, rescaled)
+        from rtverify.design._store import design_summary
+        d = design_summary(args.controller, args.omega0)
     payload = {
         "controller": args.controller, "omega0_rad_s": args.omega0,
         "delta_rad_s": _delta_used(args.controller, args.omega0, args.delta),
-        "order": int(res.order),
-        "dimension": int(res.dimension), "rho": _io.finite_or_none(res.rho),
-        "bandwidth_rad_s": _io.finite_or_none(res.bandwidth_rad_s),
-        "achieved_norm": _io.finite_or_none(getattr(res, "achieved_norm", None)),
-        "A": np.asarray(K.A).tolist(), "B": np.asarray(K.B).tolist(),
-        "C": np.asarray(K.C).tolist(), "D": np.asarray(K.D).tolist(),
-        "wall_s": _io.finite_or_none(getattr(res, "wall_s", None)),
+        "order": int(d["order"]), "dimension": int(d["dimension"]),
+        "rho": _io.finite_or_none(d["rho"]),
+        "bandwidth_rad_s": _io.finite_or_none(d["bandwidth_rad_s"]),
+        "achieved_norm": _io.finite_or_none(d["achieved_norm"]),
+        "A": d["A"], "B": d["B"], "C": d["C"], "D": d["D"],
+        "from_design_store": bool(d["stored"]),
+        "wall_s": _io.finite_or_none(d["wall_s"]),
     }
-    lines = [f"{args.controller} design at omega0 = {args.omega0:g} rad/s: order {res.order} "
-             f"per axis (dimension {res.dimension}), rho = {res.rho}, "
-             f"bandwidth = {res.bandwidth_rad_s:.6g} rad/s"]
+    rho = "-" if payload["rho"] is None else f"{payload['rho']:.6g}"
+    lines = [f"{args.controller} design at omega0 = {args.omega0:g} rad/s: order {d['order']} "
+             f"per axis (dimension {d['dimension']}), rho = {rho}, "
+             f"bandwidth = {d['bandwidth_rad_s']:.6g} rad/s"]
     _emit(args, payload, lines)
     return 0
 

@@ -46,7 +46,11 @@ def _design_controller():
 
 @functools.lru_cache(maxsize=64)
 def _unit_design(kind: str, options: tuple) -> ForceController:
-    """The design at ω0 = 1 rad/s (the design package synthesises there anyway)."""
+    """The design at ω0 = 1 rad/s (the design package synthesises there anyway); the default
+    designs come from the on-disk design store (bitwise the same controller, no synthesis)."""
+    if not options:
+        from rtverify.design._store import stored_force_controller
+        return stored_force_controller(kind, 1.0)
     return _design_controller()(kind, 1.0, **dict(options)).force_controller
 
 
@@ -96,8 +100,14 @@ def make_controller(kind: str, omega0_rad_s: float, delta_rad_s: float | None = 
 
 
 @functools.lru_cache(maxsize=8)
+def _kappa_range(params: StudyParams) -> tuple[float, float]:
+    return kappa_range(params)
+
+
+@functools.lru_cache(maxsize=8)
 def _kappa(params: StudyParams) -> tuple[float, float, float]:
-    k0, k1 = kappa_range(params)
+    """κ' range and rate bound (the rate only where the time variation matters: LMI)."""
+    k0, k1 = _kappa_range(params)
     return k0, k1, kappa_rate_bound(params)
 
 
@@ -208,7 +218,7 @@ def certify_margin(controller, omega0_rad_s: float | None = None,
                             "controller kind, not to a controller object")
         ctrl = as_force_controller(controller)
         kind = ctrl.name
-    k0, k1, _ = _kappa(params)
+    k0, k1 = _kappa_range(params)
     worst, kap, taus = margin_over_kappa(ctrl, (k0, k1), certify=certify)
     no_lag, _, _ = margin_over_kappa(ctrl, (k0, k0), lag_on_force_compensation=False,
                                      certify=False, n_grid=1)
@@ -264,7 +274,7 @@ def omega0_limit_analytic(kind: str, tau_m_s: float, delta_rad_s: float | None =
     """
     params = StudyParams() if params is None else params
     tau = check_positive("tau_m_s", tau_m_s)
-    k0, k1, _ = _kappa(params)
+    k0, k1 = _kappa_range(params)
     if kind == "pd" and delta_rad_s is not None and math.isinf(delta_rad_s):
         return pd_omega0_limit_closed_form(tau, k0, lag_on_force_compensation=lag_on_force_compensation)
 

@@ -47,7 +47,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from rtverify.closedloop import loop_signals
 from rtverify.controller import ForceController, as_force_controller
 from rtverify.model import (StudyParams, TaskParams, inertia, inverse_kinematics, jacobian,
                             joint_acceleration)
@@ -399,6 +398,13 @@ def closed_loop_rhs(t, y: np.ndarray, batch: ControllerBatch, params: StudyParam
     if batch.B_dot is not None:
         zdot = zdot + batch.B_dot * sig.e_force_rate_N_s[:, None]
     return np.concatenate([qd, qdd, fdot, zdot], axis=1)
+
+
+def loop_signals(*args, **kwargs):
+    """:func:`rtverify.closedloop.loop_signals`, imported on first use (numba is only needed
+    by the routes that evaluate the nonlinear loop, not by the frozen margins)."""
+    from rtverify.closedloop import loop_signals as signals
+    return signals(*args, **kwargs)
 
 
 class _Sig:

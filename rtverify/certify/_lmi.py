@@ -32,7 +32,7 @@ import scipy.linalg as sla
 
 from lmi.exact import rational_inverse, rational_matmul
 from rtverify.certify._linear import normal_axis_affine
-from rtverify.closedloop import ForceController
+from rtverify.controller import ForceController
 
 __all__ = ["LmiStability", "robust_stability_lmi", "lmi_library_crosscheck"]
 
