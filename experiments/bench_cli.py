@@ -5,7 +5,9 @@ warm-up run (which fills numba's cache if it is cold); the table gives the media
 minimum wall time, and the time of ``python -c pass`` measured in the same run, so that
 the numbers can be compared across machines and loads.
 
-Usage: python experiments/bench_cli.py [--repeat N] [--json]
+Usage: python experiments/bench_cli.py [--repeat N] [--json] [--data FILE]
+
+``--data docs/data/bench_cli.json`` writes the results file of the README's start-up table.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="timed runs per command (default 5)")
     ap.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    ap.add_argument("--data", default=None, metavar="FILE", help="write the results file")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         print("error: argument --repeat must be >= 1", file=sys.stderr)
@@ -55,6 +58,14 @@ def main(argv=None) -> int:
         name = " ".join(cmd[2:] if cmd[0] == "-m" else cmd).replace(" --json", "")
         rows.append({"command": name, "median_s": statistics.median(t), "min_s": min(t)})
     base = rows[0]["median_s"]
+    if args.data:
+        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        from rtverify.report._docs import write_results_file
+        write_results_file(args.data, {"python_c_pass_s": base, "rows": rows,
+                                       "repeat": args.repeat, "cores": os.cpu_count(),
+                                       "load_avg_1min": os.getloadavg()[0]},
+                           script="experiments/bench_cli.py --data docs/data/bench_cli.json",
+                           modules=None)
     if args.json:
         print(json.dumps({"python_c_pass_s": base, "rows": rows, "load_avg": os.getloadavg()}))
         return 0

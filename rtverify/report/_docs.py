@@ -322,7 +322,8 @@ def _stability_table_full(res: dict) -> str:
 
 @fragment("delta-readings", _STAB)
 def _delta_readings(res: dict) -> str:
-    lines = ["| δ reading | τ_max @ ω0=400 (ms) | τ_max @ ω0=800 (ms) | ω0 analytic | ω0 Floquet |",
+    lines = ["| δ reading | τ_max @ ω0=400 (ms) | τ_max @ ω0=800 (ms) | ω0 analytic "
+             "| ω0 Floquet |",
              "|---|---:|---:|---:|---:|"]
     for r in res["delta"]["rows"]:
         lines.append(f"| {r['reading']} | {_num(1e3 * r['tau_max_at_400_s'], 3)} | "
@@ -336,7 +337,8 @@ def _delta_readings(res: dict) -> str:
 @fragment("delta-evidence", "docs/data/delta_evidence.json")
 def _delta_evidence(res: dict) -> str:
     sup = {"1000": "10³", "1000000": "10⁶"}
-    lines = ["| ω0 (rad/s) | δ (rad/s) | diverged | contact lost | RMS pos. (µm) | RMS force (N) "
+    lines = ["| ω0 (rad/s) | δ (rad/s) | diverged | contact lost | RMS pos. (µm) "
+             "| RMS force (N) "
              "| max force (N) |", "|---:|---:|:---:|:---:|---:|---:|---:|"]
     for r in res["rows"]:
         d = sup.get(f"{r['delta_rad_s']:.0f}", f"{r['delta_rad_s']:g}")
@@ -583,3 +585,34 @@ def _eps_w2_readme(res: dict) -> str:
             f"0.01 ω0 by orders of magnitude; W2 is the roll-off above 10 ω0 (up to "
             f"{w['band_magnitude_pct'][i + 1]:.1f} % / {w['band_phase_deg'][i + 1]:.0f}° in "
             f"10–100 ω0)")
+
+
+# ------------------------------------------------------------------------- set-up times
+@fragment("setup-times", "docs/data/setup_times.json")
+def _setup_times(res: dict) -> str:
+    t = res["times_s"]
+
+    def m(x):
+        return f"{x / 60:.1f} min" if x >= 90 else f"{x:.0f} s"
+    parts = ["virtualenv + `pip install` (downloading every package) "
+             f"{m(t['venv_and_pip_install_s'])}",
+             f"`rtverify reproduce` cold {m(t['reproduce_cold_s'])}, warm "
+             f"{m(t['reproduce_warm_s'])}"]
+    if "refute_cold_s" in t:
+        parts.append(f"`rtverify refute` cold {m(t['refute_cold_s'])}")
+    return (", ".join(parts) + f" (measured by `python experiments/bench_setup.py` on "
+            f"{res['cores']} cores, load average {res['load_avg_1min_at_end']:.0f} at the end, "
+            f"Python {res['python']})")
+
+
+# ------------------------------------------------------------------------ start-up times
+@fragment("bench-cli", "docs/data/bench_cli.json")
+def _bench_cli(res: dict) -> str:
+    lines = [f"| command | median wall (s) | minus `python -c pass` (s) |", "|---|---:|---:|"]
+    base = res["python_c_pass_s"]
+    for r in res["rows"]:
+        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['median_s'] - base:.2f} |")
+    lines.append(f"\n({res['repeat']} runs each after a warm-up, {res['cores']} cores, load "
+                 f"average {res['load_avg_1min']:.1f} while measured: with other jobs on the "
+                 "machine every row, `python -c pass` included, is slower by the same factor)")
+    return "\n" + "\n".join(lines) + "\n"

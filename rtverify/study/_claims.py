@@ -291,15 +291,15 @@ def _eps_w2(sens):
         lo_band = max(r["bands"][0]["magnitude_pct"] for r in rows)
         rms = max(abs(r[f"theta2_{t:g}"]["rms_force_change_pct"] or 0.0)
                   for r in rows for t in sens["theta2s_kg_m"])
-        ev.append(f"{name} ×10 / ÷10: |K| in {sens['bands_rel'][loop_band][0]:g}–"
+        ev.append(f"{name} ×10 and ×0.1: |K| in {sens['bands_rel'][loop_band][0]:g}–"
                   f"{sens['bands_rel'][loop_band][1]:g} ω0 ±{k:.2g} %, below "
-                  f"{sens['bands_rel'][0][1]:g} ω0 up to {lo_band:.3g} %, RMS force error "
+                  f"{sens['bands_rel'][0][1]:g} ω0 up to {lo_band:.0f} %, RMS force error "
                   f"±{rms:.2g} %")
         if k > _PERCEPTIBLE_PCT or rms > _PERCEPTIBLE_PCT:
             bad.append(name)
     if not ev:
         return _row("eps_w2", "no decade around the default in the results", "not checked")
-    text = ("; ".join(ev) + f" (perceptible: > {_PERCEPTIBLE_PCT:g} % of the RMS force error "
+    text = ("; ".join(ev) + f" (perceptible: above {_PERCEPTIBLE_PCT:g} % of the RMS force error "
             f"or of |K| near ω0)")
     return _row("eps_w2", text, "reproduced" if not bad else
                 "partly: perceptible for " + ", ".join(bad))
