@@ -162,6 +162,10 @@ def stale_results_files(root: Path = ROOT) -> list[str]:
     """Results files of the registered fragments whose code version is not the current one."""
     out = []
     for data in sorted({f.data for f in FRAGMENTS.values()}):
+        if not (root / data).is_file():
+            out.append(f"{data} is missing; run the script that writes it (see its fragment "
+                       "in rtverify/report/_docs.py)")
+            continue
         raw = json.loads((root / data).read_text())
         if "code_version" in raw and raw["code_version"] != code_version(raw["modules"]):
             out.append(f"{data} was written by older code; re-run `{raw['script']}` and "
@@ -207,7 +211,10 @@ def update_text(text: str, root: Path = ROOT, *, cache: dict | None = None) -> s
     def sub(m):
         name = m.group(1)
         if name not in cache:
-            cache[name] = render_fragment(name, root)
+            try:
+                cache[name] = render_fragment(name, root)
+            except OSError:                 # no results file yet: leave the text alone
+                return m.group(0)
         line_start = text.rfind("\n", 0, m.start()) + 1
         indent = text[line_start:m.start()]
         body = _indented(cache[name], indent if not indent.strip() else "")
@@ -222,7 +229,11 @@ def check_text(text: str, root: Path = ROOT) -> list[str]:
         if name not in FRAGMENTS:
             problems.append(f"fragment {name!r} is not registered")
             continue
-        want = _indented(render_fragment(name, root), indent)
+        try:
+            want = _indented(render_fragment(name, root), indent)
+        except OSError as exc:
+            problems.append(f"fragment {name!r}: results file unreadable ({exc})")
+            continue
         if want != body:
             problems.append(f"fragment {name!r} differs from its results file:\n"
                             f"--- committed\n{body}\n--- generated\n{want}")
