@@ -416,6 +416,20 @@ def _fmt(x, spec, scale=1.0):
     return format(v, spec) if math.isfinite(v) else "-"
 
 
+def _design_name(row: dict) -> str:
+    """Human label of a ranked design: the candidate registry's label and its parameters."""
+    if row.get("label"):
+        return str(row["label"])
+    mid = str(row.get("member_id") or row.get("candidate", "?"))
+    params = mid[mid.index("[") + 1:-1].replace(",", ", ") if "[" in mid else ""
+    try:
+        from rtverify.refute import get_candidate
+        label = get_candidate(str(row.get("candidate"))).label
+    except (ImportError, KeyError, AttributeError):
+        return mid
+    return f"{label} ({params})" if params else label
+
+
 def refute_summary_lines(summary: dict) -> list[str]:
     """The human-readable summary of ``rtverify refute``: verdict, ranking table, files."""
     v = summary.get("verdict") or {}
@@ -429,8 +443,7 @@ def refute_summary_lines(summary: dict) -> list[str]:
         lines.append(f"  at the baseline's bandwidth: {vb['text']}")
     rows = summary.get("ranking") or []
     if rows:
-        names = [(r.get("label") or r.get("member_id") or r.get("candidate", "?"))
-                 + (" [baseline]" if r.get("baseline") else "") for r in rows]
+        names = [_design_name(r) + (" [baseline]" if r.get("baseline") else "") for r in rows]
         w = max(6, *map(len, names))
         lines += ["", f"  {'rank':>4}  {'design':<{w}} {'order':>5} {'RMS force (N)':>13} "
                       f"{'RMS pos. (um)':>13} {'tau_max (ms)':>12} {'w_b (rad/s)':>11}"]
