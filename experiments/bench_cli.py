@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -32,13 +33,17 @@ COMMANDS = [
 ]
 
 
-def _time(args, env) -> float:
+def _time(args, env) -> tuple[float, float]:
+    """(wall, CPU) seconds of one run; CPU (user + system of the child) depends far less on
+    other jobs sharing the machine than the wall time does."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(args)} failed: {proc.stderr.strip()[-300:]}")
-    return wall
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main(argv=None) -> int:
@@ -54,9 +59,11 @@ def main(argv=None) -> int:
     rows = []
     for cmd in COMMANDS:
         _time(cmd, env)                                  # warm-up: numba cache, OS file cache
-        t = [_time(cmd, env) for _ in range(args.repeat)]
+        runs = [_time(cmd, env) for _ in range(args.repeat)]
+        t = [w for w, _ in runs]
         name = " ".join(cmd[2:] if cmd[0] == "-m" else cmd).replace(" --json", "")
-        rows.append({"command": name, "median_s": statistics.median(t), "min_s": min(t)})
+        rows.append({"command": name, "median_s": statistics.median(t), "min_s": min(t),
+                     "median_cpu_s": statistics.median(c for _, c in runs)})
     base = rows[0]["median_s"]
     if args.data:
         sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -70,11 +77,11 @@ def main(argv=None) -> int:
         print(json.dumps({"python_c_pass_s": base, "rows": rows, "load_avg": os.getloadavg()}))
         return 0
     print(f"load average {os.getloadavg()[0]:.1f}; {args.repeat} runs each after a warm-up\n")
-    print(f"| command | median (s) | min (s) | median − `python -c pass` (s) |")
-    print("|---|---:|---:|---:|")
+    print("| command | median wall (s) | min wall (s) | minus `python -c pass` (s) | CPU (s) |")
+    print("|---|---:|---:|---:|---:|")
     for r in rows:
         print(f"| `{r['command']}` | {r['median_s']:.2f} | {r['min_s']:.2f} | "
-              f"{r['median_s'] - base:.2f} |")
+              f"{r['median_s'] - base:.2f} | {r['median_cpu_s']:.2f} |")
     return 0
 
 

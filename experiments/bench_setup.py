@@ -46,26 +46,34 @@ def main(argv=None) -> int:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["RTVERIFY_CACHE_DIR"] = str(work / "user-cache")      # a first-time user's cache
     times = {}
+
+    def record():        # after every step, so an interrupted run keeps what it measured
+        res = {"times_s": times, "cores": os.cpu_count(),
+               "load_avg_1min_at_end": os.getloadavg()[0], "python": platform.python_version()}
+        if args.data:
+            sys.path.insert(0, str(ROOT))
+            from rtverify.report._docs import write_results_file
+            write_results_file(args.data, res, script="experiments/bench_setup.py WORKDIR "
+                               "--data docs/data/setup_times.json", modules=None)
+        return res
+
     times["venv_and_pip_install_s"] = _run(
         "python3 -m venv .venv && . .venv/bin/activate && "
         "python -m pip install --no-cache-dir -e '.[study]'", clone, env, work / "pip.log")
     act = ". .venv/bin/activate && "
+    record()
     times["reproduce_cold_s"] = _run(act + "rtverify reproduce --out out", clone, env,
                                      work / "reproduce_cold.log")
+    record()
     times["reproduce_warm_s"] = _run(act + "rtverify reproduce --out out", clone, env,
                                      work / "reproduce_warm.log")
+    record()
     if args.refute:
         times["refute_cold_s"] = _run(act + "rtverify refute --out out/refute --jobs 2", clone,
                                       env, work / "refute_cold.log")
-    res = {"times_s": times, "cores": os.cpu_count(), "load_avg_1min_at_end": os.getloadavg()[0],
-           "python": platform.python_version()}
+        record()
     for k, v in times.items():
         print(f"{k:<26} {v:8.1f}")
-    if args.data:
-        sys.path.insert(0, str(ROOT))
-        from rtverify.report._docs import write_results_file
-        write_results_file(args.data, res, script="experiments/bench_setup.py WORKDIR --refute "
-                           "--data docs/data/setup_times.json", modules=None)
     return 0
 
 

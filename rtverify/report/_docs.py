@@ -601,7 +601,7 @@ def _eps_w2_readme(res: dict) -> str:
 # ------------------------------------------------------------------------- set-up times
 @fragment("setup-times", "docs/data/setup_times.json")
 def _setup_times(res: dict) -> str:
-    t = res["times_s"]
+    t = dict(res["times_s"])
 
     def m(x):
         return f"{x / 60:.1f} min" if x >= 90 else f"{x:.0f} s"
@@ -611,19 +611,31 @@ def _setup_times(res: dict) -> str:
              f"{m(t['reproduce_warm_s'])}"]
     if "refute_cold_s" in t:
         parts.append(f"`rtverify refute` cold {m(t['refute_cold_s'])}")
-    return (", ".join(parts) + f" (measured by `python experiments/bench_setup.py` on "
+    text = (", ".join(parts) + f" (measured by `python experiments/bench_setup.py` on "
             f"{res['cores']} cores, load average {res['load_avg_1min_at_end']:.0f} at the end, "
             f"Python {res['python']})")
+    if "refute_cold_s" not in t:
+        ref = json.loads((ROOT / _REFUTE_SUMMARY).read_text())
+        text += (f"; `rtverify refute` cold {m(ref['timings_s']['total'])} in the run whose "
+                 f"results are committed (`{_REFUTE_SUMMARY}`, {ref['timings_s']['certify']:.0f}"
+                 " s of it the certificates)")
+    return text
+
+
+_REFUTE_SUMMARY = "paper/refute/refute_summary.json"
 
 
 # ------------------------------------------------------------------------ start-up times
 @fragment("bench-cli", "docs/data/bench_cli.json")
 def _bench_cli(res: dict) -> str:
-    lines = [f"| command | median wall (s) | minus `python -c pass` (s) |", "|---|---:|---:|"]
+    lines = ["| command | median wall (s) | minus `python -c pass` (s) | CPU (s) |",
+             "|---|---:|---:|---:|"]
     base = res["python_c_pass_s"]
     for r in res["rows"]:
-        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['median_s'] - base:.2f} |")
+        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['median_s'] - base:.2f} | "
+                     f"{r['median_cpu_s']:.2f} |")
     lines.append(f"\n({res['repeat']} runs each after a warm-up, {res['cores']} cores, load "
                  f"average {res['load_avg_1min']:.1f} while measured: with other jobs on the "
-                 "machine every row, `python -c pass` included, is slower by the same factor)")
+                 "machine every wall time, `python -c pass` included, grows; the CPU time of "
+                 "the process (user + system) much less)")
     return "\n" + "\n".join(lines) + "\n"
