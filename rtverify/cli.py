@@ -102,10 +102,12 @@ def _delta_used(kind, omega0, delta):
 
 def _force_controller(kind: str, omega0: float, delta):
     """The per-axis force controller of ``kind`` designed at ``omega0`` (rtverify.design)."""
-    from rtverify.controller import pd_controller
-    if kind == "pd":     # any δ, including ∞ (the ideal PD); no design import needed
-        return pd_controller(omega0, DELTA_FACTOR * omega0 if delta is None else delta), None
-    from rtverify.design._store import stored_force_controller     # no synthesis on a hit
+    if kind == "pd" and delta is not None:     # any δ, including ∞ (the ideal PD)
+        from rtverify.controller import pd_controller
+        return pd_controller(omega0, delta), None
+    # the default designs (PD: δ = 10³ ω0) in the realisation `design --json` prints, from
+    # the design store (no synthesis on a hit)
+    from rtverify.design._store import stored_force_controller
     return stored_force_controller(kind, omega0), None
 
 

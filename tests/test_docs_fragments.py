@@ -53,7 +53,7 @@ def test_an_altered_number_fails_the_check(tmp_path):
     assert altered != text
     (tmp_path / "README.md").write_text(altered)
     problems = check_text((tmp_path / "README.md").read_text())
-    assert len(problems) == 1 and "'stability-table'" in problems[0]
+    assert problems == [p for p in problems if "'stability-table'" in p] and len(problems) == 1
     # update_text repairs it, and leaves everything outside the markers alone
     assert update_text(altered) == text
 

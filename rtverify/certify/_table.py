@@ -98,7 +98,7 @@ def floquet_limits_batched(cases, *, params: StudyParams | None = None, n_grid: 
 
 def _lmi_job(args):
     kind, tau, an = args
-    return omega0_limit_lmi(kind, tau, omega0_upper_rad_s=an, rel_tol=3e-3)
+    return omega0_limit_lmi(kind, tau, omega0_upper_rad_s=an)     # the `limit` tolerance
 
 
 def _sim_job(args):

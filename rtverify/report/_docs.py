@@ -606,9 +606,10 @@ def _setup_times(res: dict) -> str:
     def m(x):
         return f"{x / 60:.1f} min" if x >= 90 else f"{x:.0f} s"
     parts = ["virtualenv + `pip install` (downloading every package) "
-             f"{m(t['venv_and_pip_install_s'])}",
-             f"`rtverify reproduce` cold {m(t['reproduce_cold_s'])}, warm "
-             f"{m(t['reproduce_warm_s'])}"]
+             f"{m(t['venv_and_pip_install_s'])}"]
+    if "reproduce_cold_s" in t:
+        parts.append(f"`rtverify reproduce` cold {m(t['reproduce_cold_s'])}"
+                     + (f", warm {m(t['reproduce_warm_s'])}" if "reproduce_warm_s" in t else ""))
     if "refute_cold_s" in t:
         parts.append(f"`rtverify refute` cold {m(t['refute_cold_s'])}")
     text = (", ".join(parts) + f" (measured by `python experiments/bench_setup.py` on "
