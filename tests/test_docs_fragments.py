@@ -45,15 +45,15 @@ def test_results_files_are_from_the_current_code():
 def test_an_altered_number_fails_the_check(tmp_path):
     """Fixture: a copy of the README with one digit of a generated table changed."""
     text = (ROOT / "README.md").read_text()
-    name, body, _ = next(f for f in fragments_in(text) if f[0] == "stability-table")
-    row = next(ln for ln in body.splitlines() if ln.strip().startswith("| PD | 1/400"))
+    name, body, _ = next(f for f in fragments_in(text) if f[0] == "delta-evidence")
+    row = next(ln for ln in body.splitlines() if ln.strip().startswith("| 400 | 10⁶"))
     cells = row.split("|")
-    cells[3] = f" {int(cells[3]) + 1} "            # the analytic limit, one rad/s off
+    cells[6] = f" {float(cells[6]) + 0.001:.3f} "     # the RMS force error, 1 mN off
     altered = text.replace(row, "|".join(cells))
     assert altered != text
     (tmp_path / "README.md").write_text(altered)
     problems = check_text((tmp_path / "README.md").read_text())
-    assert problems == [p for p in problems if "'stability-table'" in p] and len(problems) == 1
+    assert len(problems) == 1 and "'delta-evidence'" in problems[0]
     # update_text repairs it, and leaves everything outside the markers alone
     assert update_text(altered) == text
 
@@ -63,11 +63,11 @@ def test_a_stale_results_file_is_detected(tmp_path, monkeypatch):
     (tmp_path / "docs" / "data").mkdir(parents=True)
     for data in {f.data for f in FRAGMENTS.values()}:
         shutil.copy(ROOT / data, tmp_path / data)
-    raw = json.loads((tmp_path / _docs._STAB).read_text())
+    raw = json.loads((tmp_path / _docs._SENS).read_text())
     raw["code_version"] = "0" * 64
-    (tmp_path / _docs._STAB).write_text(json.dumps(raw))
+    (tmp_path / _docs._SENS).write_text(json.dumps(raw))
     stale = stale_results_files(tmp_path)
-    assert len(stale) == 1 and "stability_table.py" in stale[0]
+    assert len(stale) == 1 and "eps_w2_sensitivity.py" in stale[0]
 
 
 def test_code_version_ignores_docstrings_and_comments(tmp_path):

@@ -154,6 +154,18 @@ def write_results_file(path, results: dict, *, script: str, modules) -> Path:
 def load_results_file(path) -> dict:
     """The ``results`` of a results file written by :func:`write_results_file` (or the whole
     JSON object of a results file without that wrapper)."""
+    if str(path).endswith(".csv"):          # a table written by an experiment's --out
+        import csv
+
+        def value(x):
+            if x in ("True", "False"):
+                return x == "True"
+            try:
+                return float(x)
+            except ValueError:
+                return x
+        with open(path, newline="") as fh:
+            return {"rows": [{k: value(v) for k, v in r.items()} for r in csv.DictReader(fh)]}
     raw = json.loads(Path(path).read_text())
     return raw["results"] if "results" in raw and "script" in raw else raw
 
@@ -161,7 +173,7 @@ def load_results_file(path) -> dict:
 def stale_results_files(root: Path = ROOT) -> list[str]:
     """Results files of the registered fragments whose code version is not the current one."""
     out = []
-    for data in sorted({f.data for f in FRAGMENTS.values()}):
+    for data in sorted({f.data for f in FRAGMENTS.values() if f.data.endswith(".json")}):
         if not (root / data).is_file():
             out.append(f"{data} is missing; run the script that writes it (see its fragment "
                        "in rtverify/report/_docs.py)")
@@ -262,7 +274,9 @@ def _frac(tau_s: float) -> str:
 _LABEL = {"pd": "PD", "hinf": "H∞", "h2": "H2"}
 
 # ----------------------------------------------------------------- stability table fragments
-_STAB = "docs/data/stability_table.json"
+#: The stability table's results files (``experiments/stability_table.py --out docs/data``).
+_STAB = "docs/data/stability_table.csv"
+_DELTA = "docs/data/delta.csv"
 
 
 def _stab_row(r, first_only_tau=True):
@@ -272,7 +286,8 @@ def _stab_row(r, first_only_tau=True):
             f"{_num(r['omega0_max_no_lagged_compensation_rad_s'])} | ")
 
 
-@fragment("stability-table", _STAB)
+# "stability-table": the table itself is checked against docs/data/stability_table.csv by
+# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
 def _stability_table(res: dict) -> str:
     lines = ["| controller | τ_m (s) | analytic | LMI | Floquet | simulated | w/o lagged comp. "
              "| τ_max @ 400 (ms) |", "|---|---|---:|---:|---:|---:|---:|---:|"]
@@ -303,7 +318,8 @@ def _row(res, kind, tau_s):
                 if r["controller"] == kind and math.isclose(r["tau_m_s"], tau_s))
 
 
-@fragment("pd-limits-400", _STAB)
+# "pd-limits-400": the table itself is checked against docs/data/stability_table.csv by
+# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
 def _pd_limits_400(res: dict) -> str:
     r = _row(res, "pd", 1 / 400)
     return (f"PD limit at τ_m = 1/400 s is {_num(r['omega0_max_analytic_rad_s'])} rad/s (worst "
@@ -321,7 +337,8 @@ def _h2_limits_400(res: dict) -> str:
             f"{_num(r['omega0_max_floquet_rad_s'])} Floquet")
 
 
-@fragment("stability-table-full", _STAB)
+# "stability-table-full": the table itself is checked against docs/data/stability_table.csv by
+# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
 def _stability_table_full(res: dict) -> str:
     lines = ["| controller | τ_m (s) | ω0 analytic | ω0 LMI | ω0 Floquet | ω0 simulated "
              "| ω0 w/o lagged comp. | τ_max @ ω0=400 (ms) |",
@@ -331,12 +348,12 @@ def _stability_table_full(res: dict) -> str:
     return "\n" + "\n".join(lines) + "\n"
 
 
-@fragment("delta-readings", _STAB)
+@fragment("delta-readings", _DELTA)
 def _delta_readings(res: dict) -> str:
     lines = ["| δ reading | τ_max @ ω0=400 (ms) | τ_max @ ω0=800 (ms) | ω0 analytic "
              "| ω0 Floquet |",
              "|---|---:|---:|---:|---:|"]
-    for r in res["delta"]["rows"]:
+    for r in res["rows"]:
         lines.append(f"| {r['reading']} | {_num(1e3 * r['tau_max_at_400_s'], 3)} | "
                      f"{_num(1e3 * r['tau_max_at_800_s'], 3)} | "
                      f"{_num(r['omega0_max_analytic_rad_s'])} | "
@@ -409,7 +426,8 @@ def _design_count(res: dict) -> str:
             f"{w[-1]:.0f}}}; the script prints all {len(res['rows'])}")
 
 
-@fragment("stability-table-time", _STAB)
+# "stability-table-time": the table itself is checked against docs/data/stability_table.csv by
+# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
 def _stability_time(res: dict) -> str:
     t = res["timing_s"]
     parts = ", ".join(f"{k.removesuffix('_s').replace('_', ' ')} {v:.0f} s"
@@ -419,7 +437,7 @@ def _stability_time(res: dict) -> str:
 
 
 def _reading(res: dict, name: str) -> dict:
-    return next(r for r in res["delta"]["rows"] if r["reading"] == name)
+    return next(r for r in res["rows"] if r["reading"] == name)
 
 
 def _sci(x: float) -> str:
@@ -429,14 +447,14 @@ def _sci(x: float) -> str:
     return f"{x / 10**e:.1f}·10{sup}"
 
 
-@fragment("delta-literal", _STAB)
+@fragment("delta-literal", _DELTA)
 def _delta_literal(res: dict) -> str:
     r = _reading(res, "literal 10³ rad/s")
     return (f"τ_max = {1e3 * r['tau_max_at_400_s']:.2f} ms < 2.5 ms; Floquet limit "
             f"{_num(r['omega0_max_floquet_rad_s'])} rad/s")
 
 
-@fragment("delta-min-800", _STAB)
+# "delta-min-800": not in the CSV results files; the docs quote it as text
 def _delta_min_800(res: dict) -> str:
     return f"δ ≥ {_sci(res['delta']['delta_min_for_800_rad_s'])} rad/s"
 
@@ -464,7 +482,7 @@ def _h2_400(res: dict) -> str:
 
 @fragment("certified-limits-400", _STAB)
 def _certified_400(res: dict) -> str:
-    return (f"{_num(_reading(res, '10⁶ rad/s')['omega0_max_analytic_rad_s'])} (PD, δ = 1e6) "
+    return (f"{_num(_row(res, 'pd', 1 / 400)['omega0_max_analytic_rad_s'])} (PD, δ = 10³ ω0) "
             f"and {_num(_row(res, 'hinf', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s (H∞)")
 
 
@@ -473,7 +491,7 @@ def _h2_analytic_400(res: dict) -> str:
     return f"{_num(_row(res, 'h2', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s"
 
 
-@fragment("delta-literal-analytic", _STAB)
+@fragment("delta-literal-analytic", _DELTA)
 def _delta_literal_analytic(res: dict) -> str:
     return f"{_num(_reading(res, 'literal 10³ rad/s')['omega0_max_analytic_rad_s'])} rad/s"
 
