@@ -35,7 +35,9 @@ def test_every_fragment_equals_its_rendering(path):
 
 def test_every_registered_fragment_is_used():
     used = {name for p in doc_files() for name, _, _ in fragments_in(p.read_text())}
-    assert used == set(FRAGMENTS)
+    assert used - set(_docs.CHECKED_ELSEWHERE) == set(FRAGMENTS)
+    for test in set(_docs.CHECKED_ELSEWHERE.values()):
+        assert (ROOT / test).is_file(), test
 
 
 def test_results_files_are_from_the_current_code():

@@ -60,6 +60,10 @@ class Fragment:
 #: Registered fragments by name.
 FRAGMENTS: dict[str, Fragment] = {}
 
+#: Marked fragments that another test renders and checks (name -> that test).
+CHECKED_ELSEWHERE = {"stiffness-margins": "tests/rtverify/certify/test_docs_conditions.py",
+                     "sampled-limits": "tests/rtverify/certify/test_docs_conditions.py"}
+
 
 def fragment(name: str, data: str):
     """Register ``render(results) -> str`` as fragment ``name`` of results file ``data``."""
@@ -222,6 +226,8 @@ def update_text(text: str, root: Path = ROOT, *, cache: dict | None = None) -> s
 
     def sub(m):
         name = m.group(1)
+        if name in CHECKED_ELSEWHERE:
+            return m.group(0)
         if name not in cache:
             try:
                 cache[name] = render_fragment(name, root)
@@ -238,6 +244,8 @@ def check_text(text: str, root: Path = ROOT) -> list[str]:
     """Mismatches between the committed fragments of ``text`` and their rendering."""
     problems = []
     for name, body, indent in fragments_in(text):
+        if name in CHECKED_ELSEWHERE:
+            continue
         if name not in FRAGMENTS:
             problems.append(f"fragment {name!r} is not registered")
             continue
