@@ -23,6 +23,7 @@ from rtverify.report._refute import load_refutation, write_refutation
 from rtverify._io import atomic_write_text
 from rtverify.pipeline._provenance import command_line, provenance
 from rtverify.study._claims import check_claims
+from rtverify.study._sensitivity import cached_eps_w2_sensitivity
 from rtverify.study._config import StudyConfig, load_config
 from rtverify.study._spec import ScenarioSpec, code_salt
 from rtverify.study._study import certified_margins, run_study, stability_limits
@@ -48,6 +49,8 @@ class ReproduceResult:
         parts of an overlapped stage (not added to the total).
     results : DataFrame
         All sweep rows (``sweep`` and ``variant`` columns).
+    sensitivity : dict
+        The ε / W2 sensitivity (``rtverify.study._sensitivity``), for the ``eps_w2`` claim.
     claims : DataFrame
         ``claim_id``, ``claim``, ``evidence``, ``verdict``.
     limits : DataFrame
@@ -68,6 +71,7 @@ class ReproduceResult:
     results: pd.DataFrame | None = None
     designs: pd.DataFrame | None = None
     certified: pd.DataFrame | None = None
+    sensitivity: dict | None = None
     claims: pd.DataFrame | None = None
     limits: pd.DataFrame | None = None
     provenance: dict = field(default_factory=dict)
@@ -334,9 +338,10 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
 
     n_cert, n_traj = _count_files(cache / "certify"), _count_files(cache / "traj")
     with stage("sweeps+certify+time_response"):
-        with ThreadPoolExecutor(max_workers=3) as side:
+        with ThreadPoolExecutor(max_workers=4) as side:
             f_cert = side.submit(timed, "certify", certified_margins, cfg, cache_dir=cache)
             f_lim = side.submit(timed, "limits", stability_limits, cfg, cache_dir=cache)
+            f_sens = side.submit(timed, "eps_w2", cached_eps_w2_sensitivity, cache)
             f_tr = side.submit(timed, "time_response", time_response, time_response_specs(cfg),
                                record_stride=(cfg.time_response or {}).get("record_stride", 10),
                                cache_dir=cache)
@@ -347,13 +352,14 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
             R.certified = f_cert.result()
             R.limits = f_lim.result()
             responses = f_tr.result()
+            R.sensitivity = f_sens.result()
         write_table(R.results, res_dir / "sweeps")
         for name, g in R.results.groupby("sweep", sort=False):
             write_table(g, res_dir / f"sweep_{name}", parquet=False)
         write_table(R.certified, res_dir / "certified_margins")
         if len(R.limits):
             write_table(R.limits, res_dir / "stability_limits", parquet=False)
-    for k in ("sweeps", "certify", "limits", "time_response"):
+    for k in ("sweeps", "certify", "limits", "time_response", "eps_w2"):
         R.stage_times_s[f"  {k} (overlapped)"] = side_times.get(k, float("nan"))
         log(f"[reproduce]   {k}: {side_times.get(k, float('nan')):.1f} s (overlapped)")
     computed = {
@@ -371,7 +377,7 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
     if not len(R.certified):
         R.sources["certify"] = "not available"
     with stage("claims"):
-        R.claims = check_claims(R.results, R.designs, R.certified)
+        R.claims = check_claims(R.results, R.designs, R.certified, R.sensitivity)
         write_table(R.claims, res_dir / "claims", parquet=False)
     with stage("figures"):
         R.figures += make_fig05(ctrls, fig_dir, w0)
