@@ -712,8 +712,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "design, certify and limit one case, or reproduce and refute the "
                             "paper's study.", epilog=_EPILOG)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser,
-                           metavar="COMMAND", help="one of the commands below; "
-                                                   "`rtverify COMMAND --help` for its options")
+                           metavar="command", help="one of the commands below; "
+                                                   "`rtverify command --help` for its options")
 
     s = sub.add_parser("simulate", help="simulate the nonlinear hybrid closed loop (2 s) and "
                                         "print its status and RMS errors",
