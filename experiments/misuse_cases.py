@@ -431,6 +431,8 @@ def run_case(case: Case, tmp: Path) -> dict:
     else:
         raise ValueError(f"unknown case kind {case.kind!r}")
     out["wall_s"] = time.perf_counter() - t0
+    # the case's scratch directory is of this run only: name it, not its path on this machine
+    out["message"] = out["message"].replace(str(tmp), "<scratch>")
     return out
 
 
