@@ -503,7 +503,8 @@ def _exact_similar(mats, M):
 
 def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, *,
                                     kappa_rate: float | None = None, transform=None,
-                                    sdpa_options: dict | None = None) -> Certificate:
+                                    sdpa_options: dict | None = None,
+                                    alternatives=()) -> Certificate:
     """:func:`box_parameter_stability` for multi-time-scale data, verified in exact arithmetic.
 
     Loops whose modes span many decades (10⁻⁶ … 10⁶ rad/s) need Lyapunov matrices with
@@ -529,6 +530,11 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
     sdpa_options : dict, optional
         Options for cvxpy's SDPA interface (default: 80-bit GMP precision); ``{}`` disables
         step 2 when SDPA is not installed.
+    alternatives : sequence of (str, array_like)
+        Further invertible similarities ``(label, H)``, each tried with Clarabel between
+        step 1 and step 2 on H A H⁻¹ (formed exactly from the original data; route
+        ``label + "+clarabel"``). They only change the cost: a singular or non-finite H is
+        skipped, and a result counts only after the same exact check.
 
     Returns
     -------
@@ -576,6 +582,17 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
     c0, ok = attempt(exact, M, "clarabel", None)
     if ok is not None:
         return ok
+    for label, H in alternatives:
+        H = np.asarray(H, dtype=float)
+        if H.shape != (n, n) or not np.all(np.isfinite(H)):
+            continue
+        try:
+            exH, MH, _ = _exact_similar(mats, H)
+        except ValueError:                       # singular: skip it
+            continue
+        _, ok = attempt(exH, MH, f"{label}+clarabel", None)
+        if ok is not None:
+            return ok
     sd = {"solver": "SDPA", "mpfPrecision": 80, "lambdaStar": 1e16, "print": "no",
           "epsilonStar": 1e-6, "epsilonDash": 1e-6}
     if sdpa_options is not None:

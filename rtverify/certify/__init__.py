@@ -65,7 +65,7 @@ from rtverify.certify._sampled import (DiscreteController, SampledCertificate, S
                                        discretise_controller, largest_certified_sample_period,
                                        sampled_certificate, sampled_loop_matrix)
 from rtverify.certify._decide import (DEFAULT_TAU_RANGE_S, LoopCertificate, certify_loop,
-                                      preconditioner_of)
+                                      modal_preconditioner, preconditioner_of)
 from rtverify.certify._coerce import load_controller_file
 from rtverify.certify._floquet import FloquetResult, floquet_multipliers, reference_orbit
 from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD_S, KINDS, LimitResult, MarginResult,
@@ -76,6 +76,7 @@ from rtverify.certify._api import (DEFAULT_PD_DELTA_FACTOR, DEFAULT_PD_DELTA_RAD
 
 __all__ = [
     "certify_loop", "LoopCertificate", "DEFAULT_TAU_RANGE_S", "preconditioner_of", "frozen_box_certificate",
+    "modal_preconditioner",
     "FrozenBoxCertificate", "triangle_margin_certificate", "load_controller_file",
     "frozen_stiffness_certificate", "margin_over_stiffness", "StiffnessBoxCertificate",
     "kappa_range_at_stiffness", "hull_hurwitz",

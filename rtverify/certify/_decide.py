@@ -38,7 +38,8 @@ from rtverify.certify._margin import margin_over_kappa
 from rtverify._io import to_jsonable
 from rtverify.controller import as_force_controller
 
-__all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S", "preconditioner_of"]
+__all__ = ["LoopCertificate", "certify_loop", "DEFAULT_TAU_RANGE_S", "preconditioner_of",
+           "modal_preconditioner"]
 
 DEFAULT_TAU_RANGE_S = (1.0 / 800.0, 1.0 / 200.0)
 
@@ -149,15 +150,82 @@ def preconditioner_of(cert) -> np.ndarray | None:
     return H if np.all(np.isfinite(H)) else None
 
 
+#: Largest condition number of the centre's real modal basis for which the modal route is
+#: tried (above it the basis distorts the problem more than it helps; cost only).
+MODAL_MAX_COND = 1.0e4
+
+
+def modal_preconditioner(controller, tau_range, kappa_interval, Ke=1.0e6):
+    """The real modal basis of the centre loop as a similarity, or None.
+
+    With ``A_c = M A(θ_c, κ_c) M⁻¹`` (``M`` the default similarity of the Lyapunov route,
+    θ_c and κ_c the interval centres) and its real modal decomposition ``A_c = T Λ T⁻¹``
+    (``Λ`` real block diagonal, columns of ``T`` of unit length), returns ``T⁻¹ M``: in
+    y = T⁻¹ M x the centre loop is block diagonal, so P ≈ diag is a Lyapunov function
+    there and the box LMI is well scaled for a double-precision solver when the loop's
+    modes do not span many decades. Only a preconditioner: the route applies it in exact
+    arithmetic and re-checks the result exactly. None when ``cond(T)`` exceeds
+    :data:`MODAL_MAX_COND` or the decomposition fails.
+
+    Parameters
+    ----------
+    controller : ForceController
+    tau_range : (float, float)
+        τ_m interval (s).
+    kappa_interval : (float, float)
+        κ' interval (1/s²).
+    Ke : float
+        Environment stiffness (N/m).
+
+    Returns
+    -------
+    ndarray or None
+    """
+    th = (1.0 / tau_range[1], 1.0 / tau_range[0])
+    thc = 0.5 * (th[0] + th[1])
+    A00, A1, A2, M = _lyapunov_data(controller, kappa_interval, thc, Ke)
+    try:
+        Ac = M @ (A00 + thc * A1 + 0.5 * (kappa_interval[0] + kappa_interval[1]) * A2) \
+            @ np.linalg.inv(M)
+        w, V = np.linalg.eig(Ac)
+        order = np.argsort(np.abs(w), kind="stable")
+        w, V = w[order], V[:, order]
+        cols, used = [], np.zeros(len(w), dtype=bool)
+        for i in range(len(w)):
+            if used[i]:
+                continue
+            used[i] = True
+            if w[i].imag == 0.0:
+                cols.append(V[:, i].real)
+                continue
+            j = [k for k in range(len(w)) if not used[k]
+                 and abs(w[k] - np.conj(w[i])) <= 1e-8 * abs(w[i])]
+            if not j:
+                return None
+            used[j[0]] = True
+            cols += [V[:, i].real, V[:, i].imag]
+        T = np.column_stack(cols)
+        T = T / np.linalg.norm(T, axis=0)
+        if not np.all(np.isfinite(T)) or np.linalg.cond(T) > MODAL_MAX_COND:
+            return None
+        H = np.linalg.solve(T, M)
+    except np.linalg.LinAlgError:
+        return None
+    return H if np.all(np.isfinite(H)) else None
+
+
 def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
-                          hints=()):
+                          hints=(), modal=True):
     """The rate-bounded Lyapunov certificate (``lmi.Certificate``, exactly verified or not).
 
     ``lmi.box_parameter_stability_refined`` on the model of ``_lyapunov_data``. Each matrix
     of ``hints`` (a preconditioner from a neighbouring loop, ``preconditioner_of``; shape
     must match) is tried first as the similarity, Clarabel only; then the default similarity
-    with the full route (with ``use_sdpa=False`` only its Clarabel step). Whatever route
-    certifies, the certificate counts only after ``Certificate.verify(exact=True)``.
+    with the full route (with ``use_sdpa=False`` only its Clarabel steps). With
+    ``modal=True`` the centre loop's real modal basis (``modal_preconditioner``) is that
+    route's alternative similarity: tried with Clarabel after the default similarity and
+    before the multiprecision step (route ``modal+clarabel``). Whatever route certifies,
+    the certificate counts only after ``Certificate.verify(exact=True)``.
     """
     from lmi import box_parameter_stability_refined
 
@@ -179,19 +247,22 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
         if c.status == "certified":
             return dataclasses.replace(c, info=dict(c.info, route="hint+clarabel",
                                                     attempts=tried))
+    Hm = modal_preconditioner(controller, tau_range, kappa_interval, Ke) if modal else None
     cert = box_parameter_stability_refined(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
                                            transform=M,
-                                           sdpa_options=_SDPA_OPTIONS if use_sdpa else {})
+                                           sdpa_options=_SDPA_OPTIONS if use_sdpa else {},
+                                           alternatives=() if Hm is None else (("modal", Hm),))
     if tried:
         cert = dataclasses.replace(cert, info=dict(cert.info, attempts=tried + list(
             cert.info.get("attempts", []))))
     return cert
 
 
-def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=()):
+def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=(),
+               modal=True):
     t0 = time.perf_counter()
     cert = _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
-                                 hints)
+                                 hints, modal=modal)
     attempts = [{k: v for k, v in a.items()} for a in cert.info.get("attempts", [])]
     out = {"status": "certified" if cert.status == "certified" else "not_certified",
            "route": cert.info.get("route"), "attempts": attempts,
@@ -203,7 +274,7 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=
     else:
         # the strictness of the loop's own route (a hint's problem is normalised differently)
         slacks = [a["slack"] for a in attempts if a.get("slack") is not None
-                  and not a["step"].startswith("hint+")]
+                  and not a["step"].startswith(("hint+", "modal+"))]
         out["best_slack"] = max(slacks) if slacks else None
     return out, cert
 

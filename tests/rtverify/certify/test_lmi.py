@@ -79,11 +79,12 @@ def test_preconditioner_from_a_neighbour_lets_clarabel_certify():
 
     tau = (1 / 800, 1 / 400)
     seed = _lyapunov_certificate(make_controller("hinf", 400.0), tau, KR, RATE, KE,
-                                 use_sdpa=True)
+                                 use_sdpa=True, modal=False)
     assert seed.status == "certified" and "sdpa" in seed.info["route"]
     H = preconditioner_of(seed)
     assert H is not None and H.shape == (6, 6)
-    assert _clarabel(make_controller("hinf", 500.0), tau).status != "certified"
+    assert _lyapunov_certificate(make_controller("hinf", 500.0), tau, KR, RATE, KE,
+                                 use_sdpa=False, modal=False).status != "certified"
     c = certify_loop(make_controller("hinf", 500.0), tau, hints=[H])
     assert c.status == "certified" and c.routes["lmi_rate"]["route"] == "hint+clarabel"
     assert c.preconditioner is not None and "preconditioner" not in c.as_dict()
@@ -97,3 +98,52 @@ def test_preconditioner_from_a_neighbour_lets_clarabel_certify():
                                                math.inf), (1 / 400, 1 / 400), KR, RATE, KE,
                                  use_sdpa=False,
                                  hints=[H, rng.standard_normal((4, 4))]).status != "certified"
+
+
+def test_modal_preconditioner_block_diagonalises_the_centre_loop(monkeypatch):
+    """T⁻¹ M A_c M⁻¹ T is the real block-diagonal form of the centre loop: its eigenvalues are
+    those of A_c, and outside the 1×1 / 2×2 diagonal blocks it vanishes to rounding."""
+    from rtverify.certify import modal_preconditioner
+    from rtverify.certify._decide import _lyapunov_data
+    from rtverify.refute.candidates import pd_lag_controller
+
+    c = pd_lag_controller(300.0**2, 600.0, 3.0e4, (30.0,), (3.0,))
+    tau = (1 / 800, 1 / 200)
+    H = modal_preconditioner(c, tau, KR, KE)
+    assert H is not None and H.shape == (5, 5)
+    A00, A1, A2, _ = _lyapunov_data(c, KR, 500.0, KE)
+    Ac = A00 + 500.0 * A1 + 0.5 * (KR[0] + KR[1]) * A2
+    B = H @ Ac @ np.linalg.inv(H)
+    ev = np.sort_complex(np.linalg.eigvals(Ac))
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(B)), ev, rtol=1e-8)
+    mask = np.zeros_like(B, dtype=bool)
+    i = 0
+    while i < B.shape[0]:                     # the diagonal blocks, read from the result
+        k = 2 if i + 1 < B.shape[0] and abs(B[i + 1, i]) > 1e-9 * np.abs(B).max() else 1
+        mask[i:i + k, i:i + k] = True
+        i += k
+    assert np.abs(B[~mask]).max() <= 1e-9 * np.abs(B).max()
+    assert mask.sum() < B.size                 # something was block-diagonalised
+    # a basis above the condition limit is refused (cond(T) of this one is > 1)
+    from rtverify.certify import _decide
+    monkeypatch.setattr(_decide, "MODAL_MAX_COND", 1.0)
+    assert modal_preconditioner(c, tau, KR, KE) is None
+
+
+def test_modal_route_certifies_what_clarabel_alone_cannot_and_refuses_unstable():
+    """A lag-PD member of the refutation: Clarabel on the default similarity fails, the modal
+    basis lets Clarabel certify (exactly verified, no multiprecision step); beyond the frozen
+    limit the modal route certifies nothing."""
+    from rtverify.refute.candidates import pd_lag_controller
+
+    c = pd_lag_controller(300.0**2, 600.0, 3.0e4, (30.0,), (3.0,))
+    tau = (1 / 800, 1 / 200)
+    plain = _lyapunov_certificate(c, tau, KR, RATE, KE, use_sdpa=False, modal=False)
+    assert plain.status != "certified"
+    cert = _lyapunov_certificate(c, tau, KR, RATE, KE, use_sdpa=False)
+    assert cert.status == "certified" and cert.info["route"] == "modal+clarabel"
+    assert cert.verify(exact=True)
+    w_frozen = pd_omega0_limit_closed_form(1 / 400, KR[0])
+    bad = _lyapunov_certificate(pd_controller(1.01 * w_frozen, math.inf), (1 / 400, 1 / 400),
+                                KR, RATE, KE, use_sdpa=False)
+    assert bad.status != "certified"
