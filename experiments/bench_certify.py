@@ -1,45 +1,59 @@
 """Benchmark of the certification routes: analytic margin (ms), the rate-bounded Lyapunov
-certificate (Clarabel route, s), the decided answer on the hardest (multi-time-scale) members
-by each route next to the earlier route, the refutation's cold wall time, and the stability
-table on 2 cores.
+certificate (Clarabel route, s), the decided answer on the hardest members by the route of
+this release next to the earlier route (both run here, in the same process), and the
+refutation's cold wall time on 2 cores next to the earlier measurements.
 
-Routes timed on the hardest members (the refutation's H∞/H2 designs, modes 1e-6 … 1e5 rad/s):
+Routes timed on the hardest members (``certify_loop`` on [1/800, 1/200] s, all
+configurations, rate-bounded):
 
 ``earlier``
-    ``certify_loop`` as in the previous release: Clarabel, then SDPA-GMP with the solver's
-    default thread count (all cores), congruence, re-solve.
-``cold``
-    ``certify_loop`` now, without a neighbour: the same route, SDPA-GMP on one thread.
-``hinted``
-    ``certify_loop(hints=[...])`` with the preconditioner of a neighbouring member's
-    certificate (same design at a neighbouring parameter), Clarabel only if it certifies —
-    what the refutation does along each chain of neighbours with ``lyapunov_hints=True``
-    (timed next to the default run).
+    the route of the previous release: Clarabel on the default similarity, then SDPA-GMP
+    (one thread), the congruence with its solution, re-solve (``certify_loop(modal=False)``).
+``now``
+    the same, with the centre loop's real modal basis tried by Clarabel before the
+    multiprecision step (``certify_loop()``; route ``modal+clarabel`` when that certifies).
 
-Every certificate counts only after the exact re-check, in every route.
+Every certificate counts only after the exact re-check, in both routes. CPU seconds are those
+of this process (SDPA and Clarabel run in it).
 
-Usage: python experiments/bench_certify.py [--repeat N] [--skip-table] [--skip-hard]
-       [--skip-refute] [--jobs N] [--json]
+The cold refutation run is ``rtverify refute --out <empty dir> --jobs N`` in a subprocess
+(CPU seconds: its own and its workers', from ``getrusage(RUSAGE_CHILDREN)``); its tables are
+compared with the committed ones in ``paper/refute/`` (``experiments/diff_results.py``), and
+the certificate time per route is read from its row cache.
+
+Usage: python experiments/bench_certify.py [--repeat N] [--skip-hard] [--skip-refute]
+       [--jobs N] [--data docs/data/bench_certify.json]
+       [--refute-data docs/data/refute_cold_run.json] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import resource
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from rtverify.certify import (certify_loop, kappa_range, kappa_rate_bound, lag_margin,
                               make_controller)
 from rtverify.certify._decide import _lyapunov_certificate
-from rtverify.certify._table import stability_table
 
-#: Earlier measurements of the refutation's cold run (s) quoted next to this run's.
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Earlier measurements of the refutation's cold run (s), quoted next to this run's.
 EARLIER_REFUTE_COLD_S = {"2 idle cores, previous release": 237.0,
-                         "2 cores, before the multi-time-scale certificates": "128-200"}
+                         "2 cores at load up to 14, previous release (CPU of the "
+                         "certificates 1660 s)": 975.1}
+#: Result tables of the committed refutation run.
+PAPER_REFUTE = ROOT / "paper" / "refute"
+#: Columns that say *how* a member was certified (the route), not what was decided.
+ROUTE_COLUMNS = ("lmi_route",)
 
 
 def _time(fn, repeat):
@@ -53,35 +67,131 @@ def _time(fn, repeat):
 
 def _load():
     try:
-        return list(os.getloadavg())
+        return [round(x, 2) for x in os.getloadavg()]
     except OSError:                    # pragma: no cover - not on every platform
         return None
 
 
-def _hard_members():
-    """(name, member, neighbour) controllers: the hardest refutation members."""
+def hard_members():
+    """(label, controller) of the hardest refutation members, each route's worst cases."""
     from rtverify.refute.candidates import (as_force_controller, design_h2_lag_cover,
-                                            design_hinf_lag_cover, design_hinf_nominal_lag)
+                                            design_hinf_lag_cover, design_hinf_nominal_lag,
+                                            design_pd_lag, design_pd_paper)
 
     def fc(d, name):
         return as_force_controller(d, name)
-    return [("hinf_lag_cover", fc(design_hinf_lag_cover(400.0, m1=2), "a"),
-             fc(design_hinf_lag_cover(300.0, m1=2), "a_nb")),
-            ("hinf_nominal_lag", fc(design_hinf_nominal_lag(400.0, tau_design_s=1 / 200), "b"),
-             fc(design_hinf_nominal_lag(300.0, tau_design_s=1 / 200), "b_nb")),
-            ("h2_lag_cover", fc(design_h2_lag_cover(400.0, rho=0.3), "c"),
-             fc(design_h2_lag_cover(300.0, rho=0.3), "c_nb"))]
+    return [("hinf_lag_cover[m1=2,omega0=400]", fc(design_hinf_lag_cover(400.0, m1=2), "a")),
+            ("hinf_nominal_lag[omega0=400,tau_d=1/200]",
+             fc(design_hinf_nominal_lag(400.0, tau_design_s=1 / 200), "b")),
+            ("h2_lag_cover[omega0=400,rho=0.3]", fc(design_h2_lag_cover(400.0, rho=0.3), "c")),
+            ("h2_lag_cover[omega0=300,rho=0.3]", fc(design_h2_lag_cover(300.0, rho=0.3), "d")),
+            ("pd_lag[omega0=300,z=0.1,boost=10]",
+             fc(design_pd_lag(300.0, zero_ratio=0.1, boost=10.0), "e")),
+            ("pd_lag[omega0=376.588,z=0.1,boost=10]",
+             fc(design_pd_lag(376.588, zero_ratio=0.1, boost=10.0), "f")),
+            ("pd[omega0=478,delta=1e6]", fc(design_pd_paper(478.0, 1.0e6), "g"))]
+
+
+def _route_run(c, modal):
+    t, tc = time.perf_counter(), time.process_time()
+    r = certify_loop(c, (1 / 800, 1 / 200), modal=modal)
+    return {"wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - tc,
+            "status": r.status, "route": r.routes.get("lmi_rate", {}).get("route")}
+
+
+def route_breakdown(cache_dir: Path) -> dict:
+    """Certificate time (s, per member, as recorded in the run's row cache) by route."""
+    from rtverify.study._cache import RowCache
+
+    groups: dict[str, list[float]] = {}
+    for row in RowCache(cache_dir)._load().values():
+        if "cert_s" not in row or "robust_status" not in row:
+            continue
+        st = row["robust_status"]
+        if st == "unstable":
+            g = "unstable (frozen witness, no Lyapunov route)"
+        elif st == "not_certified":
+            g = "not_certified (every attempt)"
+        else:
+            g = row.get("lmi_route") or "certified"
+        groups.setdefault(g, []).append(float(row["cert_s"]))
+    return {g: {"members": len(v), "sum_s": round(sum(v), 1),
+                "median_s": round(statistics.median(v), 1), "max_s": round(max(v), 1)}
+            for g, v in sorted(groups.items())}
+
+
+def compare_with_paper(out: Path) -> dict:
+    """Differences between the run's tables and ``paper/refute``: decided ones, and routes."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import pandas as pd
+    from diff_results import diff_frames, diff_json
+
+    decided, routes = [], []
+    for f in sorted(PAPER_REFUTE.iterdir()):
+        new = out / f.name
+        if not new.is_file():
+            decided.append(f"{f.name}: missing in the run")
+            continue
+        if f.suffix == ".csv":
+            a, b = pd.read_csv(f), pd.read_csv(new)
+            rc = [c for c in ROUTE_COLUMNS if c in a.columns]
+            decided += [f"{f.name}: {m}" for m in diff_frames(a.drop(columns=rc),
+                                                             b.drop(columns=rc, errors="ignore"),
+                                                             0.0)]
+            for c in rc:
+                for mid, x, y in zip(a["member_id"], a[c], b[c]):
+                    if not (x == y or (pd.isna(x) and pd.isna(y))):
+                        routes.append(f"{mid}: {x} -> {y}")
+        elif f.suffix == ".json":
+            ja, jb = json.loads(f.read_text()), json.loads(new.read_text())
+            for k in ("provenance", "files"):
+                ja.pop(k, None)
+                jb.pop(k, None)
+            decided += [f"{f.name}: {m}" for m in diff_json(ja, jb, 0.0)]
+    return {"identical_except_routes": not decided, "differences": decided[:40],
+            "route_changes": routes}
+
+
+def refute_cold(jobs: int) -> dict:
+    """``rtverify refute --out <empty dir> --jobs N`` in a subprocess, timed."""
+    out: dict = {"jobs": jobs, "nproc": os.cpu_count(), "load_average_start": _load()}
+    with tempfile.TemporaryDirectory() as d:
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "rtverify.cli", "refute", "--out", d,
+                               "--jobs", str(jobs), "--json"], capture_output=True, text=True,
+                              cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        out["wall_s"] = round(time.perf_counter() - t, 1)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        out["cpu_s"] = round((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), 1)
+        out["load_average_end"] = _load()
+        out["exit_status"] = proc.returncode
+        if proc.returncode != 0:
+            out["stderr_tail"] = proc.stderr[-2000:]
+            return out
+        summary = json.loads((Path(d) / "refute_summary.json").read_text())
+        out["stages_s"] = {k: round(v, 1) for k, v in summary["timings_s"].items()}
+        out["n_members"] = summary["n_members"]
+        out["n_qualified"] = summary["n_qualified"]
+        out["certificate_cpu_s_by_route"] = route_breakdown(Path(d) / "cache")
+        out["certificate_s_total"] = round(sum(g["sum_s"] for g in
+                                               out["certificate_cpu_s_by_route"].values()), 1)
+        out.update(compare_with_paper(Path(d)))
+    out["earlier_cold_s"] = EARLIER_REFUTE_COLD_S
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20)
-    ap.add_argument("--skip-table", action="store_true")
     ap.add_argument("--skip-hard", action="store_true",
-                    help="skip the multi-time-scale refutation members (minutes)")
+                    help="skip the hardest refutation members (minutes)")
     ap.add_argument("--skip-refute", action="store_true",
                     help="skip the cold refutation run (minutes)")
     ap.add_argument("--jobs", type=int, default=2, help="workers of the refutation run")
+    ap.add_argument("--data", help="write the results file here (docs/data/bench_certify.json)")
+    ap.add_argument("--refute-data",
+                    help="write the cold run's results file here (docs/data/refute_cold_run.json)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.repeat < 1:
@@ -92,13 +202,16 @@ def main(argv=None) -> int:
         return 2
     k0, k1 = kappa_range()
     rate = kappa_rate_bound()
+    t_all, cpu_all = time.perf_counter(), time.process_time()
     out = {"nproc": os.cpu_count(), "load_average_start": _load()}
 
     def lmi(c):
         return _lyapunov_certificate(c, (1 / 800, 1 / 400), (k0, k1), rate, 1.0e6, False)
 
-    # warm-up (imports, sympy, designs)
-    for kind in ("pd", "hinf", "h2"):
+    # refutation first: it is the wall-time target and wants the idle machine
+    if not args.skip_refute:
+        out["refute"] = refute_cold(args.jobs)
+    for kind in ("pd", "hinf", "h2"):              # warm-up (imports, sympy, designs)
         c = make_controller(kind, 400.0)
         lag_margin(c, k0)
         lmi(c)
@@ -109,59 +222,53 @@ def main(argv=None) -> int:
         out[f"margin_certified_ms_{kind}"] = 1e3 * _time(lambda: lag_margin(c, k0), args.repeat)
         out[f"lmi_clarabel_s_{kind}"] = _time(lambda: lmi(c), max(1, args.repeat // 5))
     if not args.skip_hard:
-        from rtverify.certify import _decide
-
-        for name, c, nb in _hard_members():
-            saved = _decide._SDPA_OPTIONS
-            try:
-                # the earlier route: SDPA's default thread count (all cores); an empty dict
-                # would disable the multiprecision step
-                _decide._SDPA_OPTIONS = {"numThreads": os.cpu_count() or 1}
-                t = time.perf_counter()
-                old = certify_loop(c)
-                out[f"earlier_s_{name}"] = time.perf_counter() - t
-            finally:
-                _decide._SDPA_OPTIONS = saved
-            out[f"earlier_status_{name}"] = old.status
-            t = time.perf_counter()
-            cold = certify_loop(c)
-            out[f"cold_s_{name}"] = time.perf_counter() - t
-            out[f"cold_status_{name}"] = cold.status
-            seed = certify_loop(nb)
-            t = time.perf_counter()
-            hinted = certify_loop(c, hints=[seed.preconditioner]
-                                  if seed.preconditioner is not None else [])
-            out[f"hinted_s_{name}"] = time.perf_counter() - t
-            out[f"hinted_status_{name}"] = hinted.status
-            out[f"hinted_route_{name}"] = hinted.routes["lmi_rate"].get("route")
-    if not args.skip_refute:
-        from rtverify.pipeline import refute
-
-        for label, hints in (("", False), ("_hints", True)):
-            out[f"load_average_before_refute{label}"] = _load()
-            with tempfile.TemporaryDirectory() as d:
-                t = time.perf_counter()
-                s = refute(d, jobs=args.jobs, progress=False, write=False,
-                           lyapunov_hints=hints)
-                out[f"refute_cold_s{label}"] = time.perf_counter() - t
-            out[f"refute_stage_s{label}"] = {k: round(v, 1) for k, v in s["timings_s"].items()}
-            out[f"refute_ranking{label}"] = [r["member_id"] for r in s["ranking"]]
-        out["refute_same_ranking_with_hints"] = (out["refute_ranking"]
-                                                 == out["refute_ranking_hints"])
-        out["refute_jobs"] = args.jobs
-        out["refute_earlier_cold_s"] = EARLIER_REFUTE_COLD_S
-        out["load_average_after_refute"] = _load()
-    if not args.skip_table:
-        t = time.perf_counter()
-        _, timing = stability_table(workers=2)
-        out["table_s"] = time.perf_counter() - t
-        out.update({f"table_{k}": v for k, v in timing.items()})
+        rows = []
+        for label, c in hard_members():
+            row = {"member": label, "order": c.order,
+                   "earlier": _route_run(c, modal=False), "now": _route_run(c, modal=True)}
+            rows.append(row)
+            print(f"{label:42s} earlier {row['earlier']['cpu_s']:6.1f} s CPU "
+                  f"({row['earlier']['status']}, {row['earlier']['route']})  now "
+                  f"{row['now']['cpu_s']:6.1f} s CPU ({row['now']['status']}, "
+                  f"{row['now']['route']})", file=sys.stderr, flush=True)
+        out["hard"] = rows
     out["load_average_end"] = _load()
+    out["wall_s"] = time.perf_counter() - t_all
+    out["cpu_s_this_process"] = time.process_time() - cpu_all
+    if args.data or args.refute_data:
+        from rtverify.report._docs import write_results_file
+        cmd = "experiments/bench_certify.py" + (f" --jobs {args.jobs}" if args.jobs != 2 else "")
+        if args.data:
+            write_results_file(args.data, out, script=cmd + f" --data {args.data}", modules=None)
+        if args.refute_data and "refute" in out:
+            write_results_file(args.refute_data, out["refute"],
+                               script=cmd + f" --refute-data {args.refute_data}", modules=None)
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(out, default=str))
     else:
         for k, v in out.items():
-            print(f"{k:36s} {v:10.3f}" if isinstance(v, float) else f"{k:36s} {v}")
+            if k == "refute":
+                r = v
+                print(f"refute cold (--jobs {r['jobs']}): {r.get('wall_s')} s wall, "
+                      f"{r.get('cpu_s')} s CPU, load {r['load_average_start']} -> "
+                      f"{r.get('load_average_end')}; earlier {r.get('earlier_cold_s')}")
+                print(f"  stages {r.get('stages_s')}")
+                print(f"  tables identical except routes: {r.get('identical_except_routes')}; "
+                      f"route changes: {len(r.get('route_changes', []))}")
+                for g, s in (r.get("certificate_cpu_s_by_route") or {}).items():
+                    print(f"  {g:48s} {s}")
+            elif k == "hard":
+                print("hardest members (CPU s): earlier route -> now")
+                for row in v:
+                    e, n = row["earlier"], row["now"]
+                    print(f"  {row['member']:42s} {e['cpu_s']:7.1f} ({e['route']}) -> "
+                          f"{n['cpu_s']:7.1f} ({n['route']}), {n['status']}")
+            elif isinstance(v, float):
+                print(f"{k:36s} {v:10.3f}")
+            else:
+                print(f"{k:36s} {v}")
+    if not math.isfinite(out["wall_s"]):       # pragma: no cover
+        return 1
     return 0
 
 

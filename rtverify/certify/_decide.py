@@ -284,7 +284,8 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                  kappa_rate_1_s3: float | None = None, stiffness_N_per_m: float = 1.0e6,
                  use_sdpa: bool = True, lyapunov: bool = True,
                  hints=(),
-                 stiffness_range_N_per_m: tuple[float, float] | None = None) -> LoopCertificate:
+                 stiffness_range_N_per_m: tuple[float, float] | None = None,
+                 modal: bool = True) -> LoopCertificate:
     """Decide robust stability of a force controller's loop over τ_m and all configurations.
 
     Parameters
@@ -309,6 +310,9 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
         first with Clarabel before the full route; they change the cost, never what a
         ``certified`` answer proves (each is applied exactly and the result re-checked
         exactly).
+    modal : bool
+        Try the centre loop's real modal basis (``modal_preconditioner``) with Clarabel
+        before the multiprecision step (cost only; False: the earlier route).
     stiffness_range_N_per_m : (float, float), optional
         True surface stiffness range [K_lo, K_hi] (N/m); the law keeps dividing by the
         nominal ``stiffness_N_per_m``. The frozen route becomes
@@ -339,7 +343,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     if stiffness_range_N_per_m is not None:
         return _certify_stiffness_range(controller, (lo, hi), stiffness_range_N_per_m,
                                         kappa_interval_1_s2, rate, stiffness_N_per_m,
-                                        use_sdpa, lyapunov, t0)
+                                        use_sdpa, lyapunov, t0, modal)
     frozen = frozen_box_certificate(controller, (lo, hi), kap)
     routes = {"frozen_edge": {"status": frozen.status, "reason": frozen.reason,
                               "proves": "every frozen (tau_m, kappa) in the box (exact)",
@@ -359,7 +363,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                                + "; rate-bounded Lyapunov route not run",
                                wall_s=time.perf_counter() - t0, **common)
     lmi_r, cert = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa,
-                             hints)
+                             hints, modal=modal)
     routes["lmi_rate"] = lmi_r
     if lmi_r["status"] == "certified":
         # the rate-bounded certificate covers constant κ too, so it alone proves stability
@@ -380,7 +384,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
 
 
 def _certify_stiffness_range(controller, tau_range, stiffness_range, kappa_interval, rate, K_nom,
-                             use_sdpa, lyapunov, t0):
+                             use_sdpa, lyapunov, t0, modal=True):
     """``certify_loop`` over τ_m × K_e × configurations (see its ``stiffness_range_N_per_m``)."""
     from rtverify.certify._margin import scaled_controller
     from rtverify.certify._stiffness import (_check_stiffness_range, frozen_stiffness_certificate,
@@ -419,7 +423,7 @@ def _certify_stiffness_range(controller, tau_range, stiffness_range, kappa_inter
         return LoopCertificate("not_certified", routes=routes, reason=f"{frozen_txt}; {why}",
                                wall_s=time.perf_counter() - t0, **common)
     scaled = scaled_controller(controller, stiffness_ratio(K_lo, K_nom))
-    lmi_r = _lmi_route(scaled, tau_range, k_lo, rate, K_nom, use_sdpa)
+    lmi_r, _ = _lmi_route(scaled, tau_range, k_lo, rate, K_nom, use_sdpa, modal=modal)
     lmi_r["note"] = "controller scaled by K_e/K_e,nom in floating point"
     routes["lmi_rate"] = lmi_r
     if lmi_r["status"] == "certified":
