@@ -23,7 +23,7 @@ the certificate time per route is read from its row cache.
 
 Usage: python experiments/bench_certify.py [--repeat N] [--skip-hard] [--skip-refute]
        [--jobs N] [--data docs/data/bench_certify.json]
-       [--refute-data docs/data/refute_cold_run.json] [--json]
+       [--refute-data docs/data/refute_cold_run.json] [--refute-out DIR] [--json]
 """
 
 from __future__ import annotations
@@ -152,10 +152,16 @@ def compare_with_paper(out: Path) -> dict:
             "route_changes": routes}
 
 
-def refute_cold(jobs: int) -> dict:
-    """``rtverify refute --out <empty dir> --jobs N`` in a subprocess, timed."""
+def refute_cold(jobs: int, keep: str | None = None) -> dict:
+    """``rtverify refute --out <empty dir> --jobs N`` in a subprocess, timed (the output is
+    kept in ``keep`` if given: a directory that must not exist yet)."""
     out: dict = {"jobs": jobs, "nproc": os.cpu_count(), "load_average_start": _load()}
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = tmp
+        if keep is not None:
+            if Path(keep).exists():
+                raise ValueError(f"`--refute-out` must not exist yet (a cold run), got {keep}")
+            d = str(Path(keep).resolve())
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "rtverify.cli", "refute", "--out", d,
@@ -192,8 +198,12 @@ def main(argv=None) -> int:
     ap.add_argument("--data", help="write the results file here (docs/data/bench_certify.json)")
     ap.add_argument("--refute-data",
                     help="write the cold run's results file here (docs/data/refute_cold_run.json)")
+    ap.add_argument("--refute-out", help="keep the cold run's output here (must not exist)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    if args.refute_out is not None and Path(args.refute_out).exists():
+        print("error: argument --refute-out must not exist yet (a cold run)", file=sys.stderr)
+        return 2
     if args.repeat < 1:
         print("error: argument --repeat must be >= 1", file=sys.stderr)
         return 2
@@ -210,7 +220,7 @@ def main(argv=None) -> int:
 
     # refutation first: it is the wall-time target and wants the idle machine
     if not args.skip_refute:
-        out["refute"] = refute_cold(args.jobs)
+        out["refute"] = refute_cold(args.jobs, args.refute_out)
     for kind in ("pd", "hinf", "h2"):              # warm-up (imports, sympy, designs)
         c = make_controller(kind, 400.0)
         lag_margin(c, k0)
