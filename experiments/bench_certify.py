@@ -157,16 +157,21 @@ def refute_cold(jobs: int, keep: str | None = None) -> dict:
     kept in ``keep`` if given: a directory that must not exist yet)."""
     out: dict = {"jobs": jobs, "nproc": os.cpu_count(), "load_average_start": _load()}
     with tempfile.TemporaryDirectory() as tmp:
-        d = tmp
+        # run from a scratch directory with the output at results/refute, so that the
+        # provenance records the same command as the committed run
+        base = Path(tmp)
         if keep is not None:
             if Path(keep).exists():
                 raise ValueError(f"`--refute-out` must not exist yet (a cold run), got {keep}")
-            d = str(Path(keep).resolve())
+            base = Path(keep).resolve()
+            base.mkdir(parents=True)
+        d = str(base / "results" / "refute")
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "rtverify.cli", "refute", "--out", d,
-                               "--jobs", str(jobs), "--json"], capture_output=True, text=True,
-                              cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        proc = subprocess.run([sys.executable, "-m", "rtverify.cli", "refute", "--out",
+                               "results/refute", "--jobs", str(jobs), "--json"],
+                              capture_output=True, text=True, cwd=base,
+                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
         out["wall_s"] = round(time.perf_counter() - t, 1)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         out["cpu_s"] = round((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), 1)
@@ -198,7 +203,8 @@ def main(argv=None) -> int:
     ap.add_argument("--data", help="write the results file here (docs/data/bench_certify.json)")
     ap.add_argument("--refute-data",
                     help="write the cold run's results file here (docs/data/refute_cold_run.json)")
-    ap.add_argument("--refute-out", help="keep the cold run's output here (must not exist)")
+    ap.add_argument("--refute-out",
+                    help="keep the cold run here (must not exist; output in DIR/results/refute)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.refute_out is not None and Path(args.refute_out).exists():
