@@ -120,6 +120,21 @@ def route_breakdown(cache_dir: Path) -> dict:
             for g, v in sorted(groups.items())}
 
 
+def decided_counts(members_csv: Path) -> dict:
+    """Decided answers and certifying routes of a run's members table."""
+    import pandas as pd
+
+    m = pd.read_csv(members_csv)
+    hh = m[m["family"].isin(["hinf", "h2"])]
+
+    def counts(col, df):
+        return {str(k): int(v) for k, v in df[col].fillna("").value_counts().sort_index().items()}
+    return {"robust_status_counts": counts("robust_status", m),
+            "hinf_h2_robust_status_counts": counts("robust_status", hh),
+            "lmi_route_counts": counts("lmi_route", m[m["robust_status"] == "certified"]),
+            "hinf_h2_lmi_route_counts": counts("lmi_route", hh[hh["robust_status"] == "certified"])}
+
+
 def compare_with_paper(out: Path) -> dict:
     """Differences between the run's tables and ``paper/refute``: decided ones, and routes."""
     sys.path.insert(0, str(ROOT / "experiments"))
@@ -184,9 +199,10 @@ def refute_cold(jobs: int, keep: str | None = None) -> dict:
         out["stages_s"] = {k: round(v, 1) for k, v in summary["timings_s"].items()}
         out["n_members"] = summary["n_members"]
         out["n_qualified"] = summary["n_qualified"]
-        out["certificate_cpu_s_by_route"] = route_breakdown(Path(d) / "cache")
+        out["certificate_s_by_route"] = route_breakdown(Path(d) / "cache")
         out["certificate_s_total"] = round(sum(g["sum_s"] for g in
-                                               out["certificate_cpu_s_by_route"].values()), 1)
+                                               out["certificate_s_by_route"].values()), 1)
+        out.update(decided_counts(Path(d) / "refute_members.csv"))
         out.update(compare_with_paper(Path(d)))
     out["earlier_cold_s"] = EARLIER_REFUTE_COLD_S
     return out
@@ -271,7 +287,7 @@ def main(argv=None) -> int:
                 print(f"  stages {r.get('stages_s')}")
                 print(f"  tables identical except routes: {r.get('identical_except_routes')}; "
                       f"route changes: {len(r.get('route_changes', []))}")
-                for g, s in (r.get("certificate_cpu_s_by_route") or {}).items():
+                for g, s in (r.get("certificate_s_by_route") or {}).items():
                     print(f"  {g:48s} {s}")
             elif k == "hard":
                 print("hardest members (CPU s): earlier route -> now")

@@ -666,3 +666,86 @@ def _bench_cli(res: dict) -> str:
                  "machine every wall time, `python -c pass` included, grows; the CPU time of "
                  "the process (user + system) much less)")
     return "\n" + "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------- refutation: cold run, routes, certificate speed
+_REFUTE_COLD = "docs/data/refute_cold_run.json"
+_BENCH_CERTIFY = "docs/data/bench_certify.json"
+_REFUTE_MEMBERS = "paper/refute/refute_members.csv"
+
+
+def _load_pair(res: dict) -> str:
+    a, b = res.get("load_average_start"), res.get("load_average_end")
+    return f"load average {a[0]:.1f} at the start, {b[0]:.1f} at the end"
+
+
+@fragment("refute-cold", _REFUTE_COLD)
+def _refute_cold(res: dict) -> str:
+    return (f"{res['n_members']} designs; {res['wall_s']:.0f} s cold on {res['nproc']} cores "
+            f"with `--jobs {res['jobs']}` ({_load_pair(res)}; {res['cpu_s']:.0f} s CPU, "
+            f"{res['stages_s']['certify']:.0f} s of the wall time the certificates)")
+
+
+def _route_list(groups: dict) -> str:
+    return "; ".join(f"{g}: {v['members']} members, {v['sum_s']:.0f} s (median "
+                     f"{v['median_s']:.1f} s, max {v['max_s']:.0f} s)"
+                     for g, v in sorted(groups.items(), key=lambda kv: -kv[1]["sum_s"]))
+
+
+@fragment("refute-cold-routes", _REFUTE_COLD)
+def _refute_cold_routes(res: dict) -> str:
+    same = ("the tables equal the committed ones apart from the route column"
+            if res["identical_except_routes"] else
+            "the tables DIFFER from the committed ones: " + "; ".join(res["differences"][:5]))
+    return (f"time per certificate in its worker, by the route that decided it: "
+            f"{_route_list(res['certificate_s_by_route'])}; total "
+            f"{res['certificate_s_total']:.0f} s; {same} "
+            f"({len(res['route_changes'])} members certified by another route)")
+
+
+def _counts(rows, col, where=lambda r: True) -> dict:
+    out: dict = {}
+    for r in rows:
+        if where(r):
+            k = r.get(col)
+            k = "" if k is None or (isinstance(k, float) and math.isnan(k)) else str(k)
+            out[k] = out.get(k, 0) + 1
+    return out
+
+
+def _fmt_counts(c: dict) -> str:
+    return ", ".join(f"{n} `{k}`" for k, n in sorted(c.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+@fragment("refute-routes", _REFUTE_MEMBERS)
+def _refute_routes(res: dict) -> str:
+    rows = res["rows"]
+    cert = _counts(rows, "lmi_route", lambda r: r["robust_status"] == "certified")
+    hh = _counts(rows, "lmi_route", lambda r: r["robust_status"] == "certified"
+                 and r["family"] in ("hinf", "h2"))
+    st = _counts(rows, "robust_status")
+    return (f"{st.get('certified', 0)} `certified` ({_fmt_counts(cert)}; of them the "
+            f"{sum(hh.values())} H∞/H2 members: {_fmt_counts(hh)}), "
+            f"{st.get('unstable', 0)} `unstable`, {st.get('not_certified', 0)} `not_certified`")
+
+
+@fragment("certify-speed-hard", _BENCH_CERTIFY)
+def _certify_speed_hard(res: dict) -> str:
+    lines = ["| member | order | earlier route: CPU s (route) | this release: CPU s (route) | "
+             "decision |", "|---|---:|---:|---:|---|"]
+    for r in res["hard"]:
+        e, n = r["earlier"], r["now"]
+        same = n["status"] if n["status"] == e["status"] else f"{e['status']} → {n['status']}"
+        lines.append(f"| `{r['member']}` | {r['order']} | {e['cpu_s']:.1f} (`{e['route']}`) | "
+                     f"{n['cpu_s']:.1f} (`{n['route']}`) | {same} |")
+    lines.append(f"\n(both routes run one after the other in one process, "
+                 f"{_load_pair(res)})")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("certify-speed-refute", _BENCH_CERTIFY)
+def _certify_speed_refute(res: dict) -> str:
+    r = res["refute"]
+    earlier = "; ".join(f"{k}: {v:.0f} s" for k, v in r["earlier_cold_s"].items())
+    return (f"{r['wall_s']:.0f} s wall, {r['cpu_s']:.0f} s CPU with `--jobs {r['jobs']}` on "
+            f"{r['nproc']} cores ({_load_pair(r)}); earlier: {earlier}")
