@@ -262,7 +262,7 @@ def cmd_simulate(args) -> int:
         args.controller = "file"
     else:
         ctrl, _ = _force_controller(args.controller, args.omega0, args.delta)
-    opts = {"t_end_s": args.t_end}
+    opts = {"t_end_s": args.t_end, "step_check": args.step_check}
     if args.dt is not None:
         opts["dt_s"] = args.dt
     if args.t_end <= 1.0:
@@ -307,6 +307,8 @@ def cmd_simulate(args) -> int:
         "rms_noise_drive_command": extra["rms_noise_drive_command"],
         "saturated_samples": extra["saturated_samples"],
         "dt_used_s": extra["dt_used_s"],
+        "step_check": args.step_check,
+        "step_change": _io.finite_or_none(float(res.step_change[0])),
         "wall_s": time.perf_counter() - wall0,
     }
     where = "" if args.omega0 is None else f" at omega0 = {args.omega0:g} rad/s,"
@@ -317,10 +319,16 @@ def cmd_simulate(args) -> int:
         lines.append(f"  RMS Euclidean position error  {row['rms_position_euclid_m']:.4e} m")
     elif status == "diverged":
         lines.append(f"  diverged at t = {row['diverged_at_s']:.4g} s")
+    elif status == "not_converged":
+        lines.append("  no two successive steps agree before the step limit: no value is "
+                     "reported (use a smaller --dt or a shorter --t-end)")
     else:
         lines.append(f"  not stabilised ({status}); RMS force error of the bounded run "
                      f"{row['rms_force_N']:.4g} N")
-    if not cond.is_default and status != "diverged":
+    if math.isfinite(res.step_change[0]):
+        lines.append(f"  step check: step {extra['dt_used_s']:.4g} s, relative change at half "
+                     f"of it {res.step_change[0]:.2e}")
+    if not cond.is_default and status not in ("diverged", "not_converged"):
         cmd = extra["rms_drive_command"]
         lines.append(f"  RMS drive command             {cmd[0]:.4e} N, {cmd[1]:.4e} N m")
         noise = extra["rms_noise_drive_command"]
@@ -729,7 +737,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--t-end", type=_positive("--t-end"), default=2.0,
                    help="simulated horizon (s, default 2: two task periods)")
     s.add_argument("--dt", type=_positive("--dt"), default=None,
-                   help="fixed RK4 step (s, default 2e-4)")
+                   help="fixed RK4 step (s, default 2e-4); a coarser step is checked by "
+                        "step doubling (see --step-check)")
+    s.add_argument("--step-check", choices=("auto", "always", "never"), default="auto",
+                   help="step-doubling accuracy check: halve the step until two successive "
+                        "steps agree to 1e-3 (auto: only for a --dt coarser than the "
+                        "default; default auto)")
     s.add_argument("--theta2", type=_finite("--theta2"), default=10.0,
                    help="inertia parameter theta2 of the rotational joint (kg m; default 10, "
                         "the paper's Table 1; 5 is m l / 2 of its formula (3))")

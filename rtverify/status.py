@@ -18,6 +18,9 @@ Simulation outcomes (one per scenario, decided by ``SimulationResult.classify``)
 ``diverged``
     Non-finite state or an error beyond the divergence thresholds, at the step and again at a
     quarter of it (the integrator did not cause it).
+``not_converged``
+    The step-doubling check (a step coarser than the default, or ``step_check="always"``)
+    found no pair of steps whose results agree before the step limit: no value is reported.
 
 Certification outcomes:
 
@@ -52,6 +55,7 @@ class Status(str, Enum):
     CONTACT_LOST = "contact_lost"
     GROWING = "growing"
     DIVERGED = "diverged"
+    NOT_CONVERGED = "not_converged"
     # certification
     CERTIFIED = "certified"
     UNSTABLE = "unstable"
@@ -72,7 +76,8 @@ class Status(str, Enum):
 
 
 #: Every status a simulated scenario can have.
-SIMULATION_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING, Status.DIVERGED)
+SIMULATION_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING, Status.DIVERGED,
+                       Status.NOT_CONVERGED)
 #: Simulated statuses whose run stayed bounded over the horizon (its RMS values exist).
 BOUNDED_STATUSES = (Status.STABLE, Status.CONTACT_LOST, Status.GROWING)
 #: Every status a certification can have.

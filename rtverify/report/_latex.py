@@ -53,7 +53,8 @@ def latex_escape(text: str) -> str:
 
 
 #: Flag of a simulated value by status: superscript after the number, or the whole cell.
-STATUS_FLAGS = {"contact_lost": ("c", None), "growing": ("g", None), "diverged": (None, "div.")}
+STATUS_FLAGS = {"contact_lost": ("c", None), "growing": ("g", None), "diverged": (None, "div."),
+                "not_converged": (None, "n.c.")}
 
 #: What each flag means (the note under a table that uses it).
 FLAG_NOTES = {
@@ -62,6 +63,7 @@ FLAG_NOTES = {
     "g": r"\textsuperscript{g}\,bounded over the horizon, but the deviation from the periodic "
          r"orbit grows from one period to the next",
     "div.": r"div.\ = the simulation diverged (no RMS value exists)",
+    "n.c.": r"n.c.\ = no two successive steps agreed before the step limit (no value)",
 }
 
 
@@ -307,7 +309,7 @@ def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: 
         lines += [r if isinstance(r, str) else " & ".join(r) + r" \\" for r in rows]
     lines += [r"\bottomrule", r"\end{tabular}" + ("}" if fit_width else "")]
     notes = [note] if note else []
-    notes += [FLAG_NOTES[f] for f in ("c", "g", "div.") if f in used_flags]
+    notes += [FLAG_NOTES[f] for f in ("c", "g", "div.", "n.c.") if f in used_flags]
     if notes:
         text = "; ".join(n.rstrip(". ") for n in notes) + "."
         lines += [r"\par\smallskip", rf"{{\footnotesize {text}\par}}"]

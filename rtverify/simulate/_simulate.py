@@ -54,6 +54,13 @@ class Scenario:
                             f"{type(self.conditions).__name__}")
 
 
+#: Step of ``SimulationOptions`` by default (s); the step-doubling check ``"auto"`` applies
+#: above it.
+DEFAULT_DT_S = 2.0e-4
+#: Values of ``SimulationOptions.step_check``.
+STEP_CHECKS = ("auto", "always", "never")
+
+
 @dataclass(frozen=True)
 class SimulationOptions:
     """Options of ``simulate`` (SI units).
@@ -79,18 +86,33 @@ class SimulationOptions:
     refine_divergence : bool
         Re-run a diverged scenario at a quarter of the step and report that run instead;
         ``diverged`` then means it diverged at both steps (default True).
+    step_check : {"auto", "always", "never"}
+        Step-doubling accuracy check (see :func:`simulate`). ``"auto"`` (default) checks
+        only when ``dt_s`` is coarser than the default step 2e-4 s, whose accuracy the
+        convergence evidence in the README documents: the results at the default step or
+        finer are unchanged by it.
+    step_rtol : float
+        Relative agreement of the RMS force and position errors between a run and the run at
+        half its step that the check accepts, in (0, 0.1]. Default 1e-3.
     """
 
     t_end_s: float = 2.0
-    dt_s: float = 2.0e-4
+    dt_s: float = DEFAULT_DT_S
     t_metric_start_s: float = 1.0
     max_position_error_m: float = 0.05
     max_force_error_N: float = 1.0e4
     record_stride: int | None = None
     settle_N: float = 1.0e-3
     refine_divergence: bool = True
+    step_check: str = "auto"
+    step_rtol: float = 1.0e-3
 
     def __post_init__(self) -> None:
+        if self.step_check not in STEP_CHECKS:
+            raise ValueError(f"`step_check` must be one of {', '.join(STEP_CHECKS)}, "
+                             f"got {self.step_check!r}")
+        if not (isinstance(self.step_rtol, (int, float)) and 0 < self.step_rtol <= 0.1):
+            raise ValueError(f"`step_rtol` must be in (0, 0.1], got {self.step_rtol!r}")
         check_positive("t_end_s", self.t_end_s)
         check_positive("dt_s", self.dt_s)
         check_positive("max_position_error_m", self.max_position_error_m)
@@ -176,6 +198,13 @@ class SimulationResult:
     t_horizon_s : ndarray
         Simulated horizon per scenario (s): ``t_end_s``, or up to one step more when the
         step is aligned to sampling instants.
+    step_change : ndarray
+        With the step-doubling check: the largest relative change of the RMS force and
+        position errors between the reported run and the run at half its step; NaN when not
+        checked (or when the reported run diverged).
+    step_converged : ndarray of bool
+        False where the step-doubling check found no pair of steps that agree before the
+        step limit (status ``not_converged``, no RMS values).
     """
 
     scenarios: tuple
@@ -204,6 +233,8 @@ class SimulationResult:
     saturated_samples: np.ndarray = field(default=None, repr=False)
     twin_diverged_at_s: np.ndarray = field(default=None, repr=False)
     t_horizon_s: np.ndarray = field(default=None, repr=False)
+    step_change: np.ndarray = field(default=None, repr=False)
+    step_converged: np.ndarray = field(default=None, repr=False)
 
     @property
     def stable(self) -> np.ndarray:
@@ -273,6 +304,8 @@ class SimulationResult:
         out = np.where(alive, Status.STABLE.value, Status.DIVERGED.value).astype(object)
         out[alive & grow] = Status.GROWING.value
         out[alive & self.contact_lost] = Status.CONTACT_LOST.value
+        if self.step_converged is not None:
+            out[~self.step_converged] = Status.NOT_CONVERGED.value
         return np.array(out, dtype=str)
 
     def row(self, i: int) -> dict:
@@ -608,6 +641,77 @@ def _merge(parts, N, n_ctrl):
     return out
 
 
+def _take(o: dict, sel: np.ndarray) -> dict:
+    """The kernel outputs ``o`` of the positions ``sel`` of its group."""
+    t = {k: o[k][:, sel] for k in _REC}
+    t.update({k: o[k][sel] for k in _PER})
+    t.update(final=o["final"][sel], deviation=o["deviation"][sel], period=o["period"])
+    return t
+
+
+def _step_metrics(out: dict, hb, nb, factors, opt) -> tuple[np.ndarray, np.ndarray]:
+    """(alive, metrics) of kernel outputs at the steps hb/factors: metrics (N, 4) are the
+    RMS and max of the force and position errors over the metric window."""
+    n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
+    window = (nb - n_metric0) * hb
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(out["metrics"][:, :2] * ((hb / factors) / window)[:, None])
+    m = np.column_stack([rms, out["metrics"][:, 3:5]])
+    alive = np.isnan(out["diverged_at"]) & np.isnan(out["twin_diverged_at"])
+    return alive, m
+
+
+#: Floors (position m, force N, same for the max) under which a relative step change is
+#: measured against the floor instead: errors this small are converged whatever their digits.
+_STEP_FLOORS = np.array([1e-12, 1e-9, 1e-12, 1e-9])
+
+
+def _step_doubling(out, run_groups, hb, nb, factors, opt, N, n_ctrl) -> dict:
+    """Step-doubling check of every scenario; adopts finer runs into ``out`` in place.
+
+    Returns ``{i: (change, multiplier, adopted)}``: ``change`` the relative change of the
+    metrics between the reported run and the run at half its step (inf: no agreeing pair
+    before the step limit), ``multiplier`` the reported run's step factor.
+    """
+    result = {}
+    mult = factors.copy()
+    pending = list(range(N))
+    while pending:
+        trial = mult.copy()
+        trial[pending] *= 2
+        over = [i for i in pending if nb[i] * trial[i] > MAX_STEPS]
+        for i in over:
+            result[i] = (math.inf, int(mult[i]), mult[i] != factors[i])
+        pending = [i for i in pending if i not in over]
+        if not pending:
+            break
+        parts = run_groups(pending, trial)
+        fine = _merge(parts, N, n_ctrl)
+        a_cur, m_cur = _step_metrics(out, hb, nb, mult, opt)
+        a_fine, m_fine = _step_metrics(fine, hb, nb, trial, opt)
+        nxt = []
+        for i in pending:
+            h_cur = hb[i] / mult[i]
+            if a_cur[i] and a_fine[i]:
+                change = float(np.max(np.abs(m_cur[i] - m_fine[i])
+                                      / np.maximum(np.abs(m_fine[i]), _STEP_FLOORS)))
+                if change <= opt.step_rtol:
+                    result[i] = (change, int(mult[i]), mult[i] != factors[i])
+                    continue
+            elif (not a_cur[i] and not a_fine[i]) and h_cur <= DEFAULT_DT_S * (1 + 1e-9):
+                result[i] = (math.nan, int(mult[i]), mult[i] != factors[i])
+                continue          # diverged at two steps, the coarser no coarser than default
+            nxt.append(i)
+        for idx, o in parts:      # adopt the finer runs of the scenarios still pending
+            sel = np.flatnonzero(np.isin(idx, nxt))
+            if sel.size:
+                _scatter(out, idx[sel], _take(o, sel))
+        for i in nxt:
+            mult[i] = trial[i]
+        pending = nxt
+    return result
+
+
 def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
              options: SimulationOptions | None = None) -> SimulationResult:
     """Simulate a batch of scenarios of the hybrid closed loop at once.
@@ -630,7 +734,14 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     * a scenario that diverges is re-run at a quarter of its step, and that run is
       reported instead (``refined``, ``dt_used_s``): ``diverged`` means it diverged at both
       steps; a loop that only the coarse step made diverge gets its verdict from the
-      refined run.
+      refined run;
+    * a step coarser than the default (or ``options.step_check="always"``) is checked by
+      step doubling: each scenario is re-run at half its step, and halved again until the
+      RMS and max force and position errors of two successive steps agree to
+      ``options.step_rtol`` (the coarser run of the agreeing pair is reported, its relative
+      change in ``step_change``), and a divergence is accepted only at two successive steps
+      of which the coarser is no coarser than the default. A scenario that reaches the step
+      limit first is reported ``not_converged``, without values.
 
     Parameters
     ----------
@@ -715,6 +826,15 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
                 _scatter(out, idx, fine)
             factors[bad] = mult[bad]
             refined[bad] = True
+    step_change = np.full(N, np.nan)
+    converged = np.ones(N, dtype=bool)
+    if opt.step_check == "always" or (opt.step_check == "auto"
+                                      and opt.dt_s > DEFAULT_DT_S * (1 + 1e-9)):
+        for i, (change, mult_i, adopt) in _step_doubling(out, run_groups, hb, nb, factors,
+                                                          opt, N, n_ctrl).items():
+            step_change[i], converged[i] = change, not math.isinf(change)
+            if adopt:
+                factors[i], refined[i] = mult_i, True
     diverged_at = out["diverged_at"]
     alive = np.isnan(diverged_at)
     acc = out["metrics"][:, :3].T
@@ -743,7 +863,8 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     noisy = np.array([s.conditions.noisy for s in scenarios])
     twin_ok = np.isnan(out["twin_diverged_at"])
     rms_noise[~(noisy & twin_ok)] = np.nan
-    nan = np.where(alive, 1.0, np.nan)
+    nan = np.where(alive & converged, 1.0, np.nan)
+    step_change[np.isinf(step_change)] = np.nan
     res = SimulationResult(
         scenarios=scenarios,
         status=np.where(alive, Status.STABLE.value, Status.DIVERGED.value),
@@ -763,6 +884,7 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
         saturated_samples=out["sat_count"],
         twin_diverged_at_s=out["twin_diverged_at"],
         t_horizon_s=nb * hb,
+        step_change=step_change, step_converged=converged,
     )
     object.__setattr__(res, "status", res.classify())
     return res

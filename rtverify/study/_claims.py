@@ -59,7 +59,8 @@ def _fmt_N(x):
 
 
 _STATUS_WORDS = {"contact_lost": "lost contact", "growing": "growing",
-                 "diverged": "diverged", "unavailable": "not computed",
+                 "diverged": "diverged", "not_converged": "step not converged",
+                 "unavailable": "not computed",
                  "design_failed": "design failed"}
 
 

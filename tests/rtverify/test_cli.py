@@ -24,6 +24,23 @@ def test_simulate_json_contract(capsys):
     assert 1.0 < out["rms_force_N"] < 5.0
 
 
+def test_simulate_coarse_step_is_checked(capsys):
+    """A --dt far coarser than the default is refined by step doubling; the JSON says so and
+    the RMS agrees with the default step's run."""
+    base = ["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0.0025", "--json"]
+    assert main(base) == 0
+    ref = json.loads(capsys.readouterr().out)
+    assert ref["step_check"] == "auto" and ref["step_change"] is None
+    assert main(base + ["--dt", "0.5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "stable" and 0 <= out["step_change"] <= 1e-3
+    assert out["dt_used_s"] < 0.5 / 64
+    assert abs(out["rms_force_N"] / ref["rms_force_N"] - 1) < 2e-3
+    assert main(base + ["--dt", "0.5", "--step-check", "never"]) == 0
+    raw = json.loads(capsys.readouterr().out)
+    assert raw["step_change"] is None and abs(raw["rms_force_N"] / ref["rms_force_N"] - 1) > 1
+
+
 @pytest.mark.parametrize("args, name", [
     (["simulate", "--controller", "pd", "--omega0", "-3", "--tau-m", "0.0025"], "--omega0"),
     (["simulate", "--controller", "pd", "--omega0", "400", "--tau-m", "0"], "--tau-m"),

@@ -56,12 +56,15 @@ def test_batch_equals_one_by_one_bitwise():
 
 def _final_error(ctrl, dts, t_end=0.3):
     sc = [Scenario(ctrl, 1 / 400)]
+    # the steps themselves are under test: no step-doubling check
     ref = simulate(sc, options=SimulationOptions(t_end_s=t_end, t_metric_start_s=0.1,
-                                                 dt_s=dts[-1] / 8)).final_state[0, :4]
+                                                 dt_s=dts[-1] / 8,
+                                                 step_check="never")).final_state[0, :4]
     errs = []
     for dt in dts:
         fs = simulate(sc, options=SimulationOptions(t_end_s=t_end, t_metric_start_s=0.1,
-                                                    dt_s=dt)).final_state[0, :4]
+                                                    dt_s=dt, step_check="never")
+                      ).final_state[0, :4]
         errs.append(np.abs(fs - ref).max() / np.abs(ref).max())
     return np.array(errs)
 
