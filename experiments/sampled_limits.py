@@ -14,11 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 
+from rtverify._io import atomic_write_text
 from rtverify.certify import frozen_box_certificate, kappa_range, make_controller
 from rtverify.certify import largest_certified_sample_period
 
@@ -59,11 +58,7 @@ def main(argv=None) -> int:
            "rows": rows, "wall_s": time.perf_counter() - t_all}
     print(f"total {out['wall_s']:.0f} s")
     if args.out:
-        dname = os.path.dirname(os.path.abspath(args.out))
-        fd, tmp = tempfile.mkstemp(dir=dname, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(out, fh, indent=1)
-        os.replace(tmp, args.out)
+        atomic_write_text(args.out, json.dumps(out, indent=1))
     return 0
 
 

@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 
+from rtverify._io import atomic_write_text
 from rtverify.certify import (frozen_stiffness_certificate, make_controller,
                               margin_over_stiffness)
 
@@ -60,11 +59,7 @@ def main(argv=None) -> int:
     out = {"stiffness_range_N_per_m": list(srange), "nominal_stiffness_N_per_m": NOMINAL,
            "tau_m_range_s": list(tau), "rows": rows}
     if args.out:
-        dname = os.path.dirname(os.path.abspath(args.out))
-        fd, tmp = tempfile.mkstemp(dir=dname, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(out, fh, indent=1)
-        os.replace(tmp, args.out)
+        atomic_write_text(args.out, json.dumps(out, indent=1))
     return 0
 
 

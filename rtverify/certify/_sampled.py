@@ -466,20 +466,14 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
     -------
     SampledCertificate
     """
-    from rtverify.certify._stiffness import (_check_stiffness_range, _k_range,
-                                             kappa_range_at_stiffness)
+    from rtverify.certify._stiffness import (_check_stiffness_range, _check_tau_interval,
+                                             _k_range, kappa_range_at_stiffness)
 
     t0 = time.perf_counter()
     c = as_force_controller(controller)
     T, d, wp = _check_sampling(sample_period_s, delay_samples, discretisation, prewarp_rad_s)
     params = StudyParams() if params is None else params
-    try:
-        ta, tb = (float(x) for x in tau_interval_s)
-    except (TypeError, ValueError):
-        raise TypeError("`tau_interval_s` must be a pair (lo, hi) of floats (s)") from None
-    if not (math.isfinite(ta) and math.isfinite(tb) and 0 < ta <= tb):
-        raise ValueError(f"`tau_interval_s` must satisfy 0 < lo <= hi < inf (s), "
-                         f"got {tau_interval_s!r}")
+    ta, tb = _check_tau_interval(tau_interval_s)
     if not isinstance(max_boxes, int) or max_boxes < 1:
         raise ValueError(f"`max_boxes` must be an int >= 1, got {max_boxes!r}")
     K_nom = float(params.environment.stiffness_N_per_m if nominal_stiffness_N_per_m is None

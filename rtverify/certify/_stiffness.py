@@ -92,6 +92,18 @@ def _check_positive_float(name, x) -> float:
     return v
 
 
+def _check_tau_interval(tau_interval_s) -> tuple[float, float]:
+    """(τ_lo, τ_hi) (s) with 0 < τ_lo ≤ τ_hi < ∞, or a TypeError/ValueError naming the argument."""
+    try:
+        ta, tb = (float(x) for x in tau_interval_s)
+    except (TypeError, ValueError):
+        raise TypeError("`tau_interval_s` must be a pair (lo, hi) of floats (s)") from None
+    if not (math.isfinite(ta) and math.isfinite(tb) and 0 < ta <= tb):
+        raise ValueError(f"`tau_interval_s` must satisfy 0 < lo <= hi < inf (s), "
+                         f"got {tau_interval_s!r}")
+    return ta, tb
+
+
 def _check_stiffness_range(stiffness_range_N_per_m) -> tuple[float, float]:
     try:
         lo, hi = (float(x) for x in stiffness_range_N_per_m)
@@ -294,13 +306,7 @@ def frozen_stiffness_certificate(controller, tau_interval_s: tuple[float, float]
     t0 = time.perf_counter()
     c = as_force_controller(controller)
     params = StudyParams() if params is None else params
-    try:
-        ta, tb = (float(x) for x in tau_interval_s)
-    except (TypeError, ValueError):
-        raise TypeError("`tau_interval_s` must be a pair (lo, hi) of floats (s)") from None
-    if not (math.isfinite(ta) and math.isfinite(tb) and 0 < ta <= tb):
-        raise ValueError(f"`tau_interval_s` must satisfy 0 < lo <= hi < inf (s), "
-                         f"got {tau_interval_s!r}")
+    ta, tb = _check_tau_interval(tau_interval_s)
     K_lo, K_hi = _check_stiffness_range(stiffness_range_N_per_m)
     K_nom = (params.environment.stiffness_N_per_m if nominal_stiffness_N_per_m is None
              else _check_positive_float("nominal_stiffness_N_per_m", nominal_stiffness_N_per_m))
