@@ -140,15 +140,16 @@ def test_multi_time_scale_refutation_members_are_certified(make):
     assert c.status == "certified", c.reason
     assert c.routes["frozen_edge"]["status"] == "certified"
     assert c.routes["lmi_rate"]["status"] == "certified"
-    assert "sdpa" in c.routes["lmi_rate"]["route"]
+    assert "sdpa" in c.routes["lmi_rate"]["route"]          # the modal basis does not help
     assert c.tau_max_s > 1 / 200
 
 
 @pytest.mark.slow
 def test_full_route_certifies_above_the_fast_lmi_column():
     """The stability table's LMI column for H-inf at tau_m = 1/300 s stops at the lower end of
-    its bisection (0.95 of the analytic limit, Clarabel steps); the full route with the
-    multiprecision step certifies a higher omega0 (665 rad/s, 1.5 % below the analytic limit)."""
+    its bisection (0.95 of the analytic limit, Clarabel steps); the full route (the centre
+    loop's modal basis with Clarabel, else the multiprecision step) certifies a higher omega0
+    (665 rad/s, 1.5 % below the analytic limit)."""
     import csv
     from pathlib import Path
 
@@ -160,4 +161,6 @@ def test_full_route_certifies_above_the_fast_lmi_column():
            and abs(float(r["tau_m_s"]) - 1 / 300) < 1e-12][0]
     assert float(row["omega0_max_lmi_rad_s"]) < 665.0 < omega0_limit_analytic("hinf", 1 / 300)
     c = certify_loop(make_controller("hinf", 665.0), (1 / 800, 1 / 300))
-    assert c.status == "certified" and "sdpa" in c.routes["lmi_rate"]["route"]
+    assert c.status == "certified"
+    assert c.routes["lmi_rate"]["route"] in ("modal+clarabel", "sdpa_gmp", "congruence+clarabel",
+                                             "congruence+sdpa_gmp")
