@@ -378,7 +378,8 @@ def _box_builders(with_rate):
 
 def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
                             kappa_rate: float | None = None, solver_options=None,
-                            margin: float = DEFAULT_MARGIN, p_bound: float = 1e8) -> Certificate:
+                            margin: float = DEFAULT_MARGIN, p_bound: float = 1e8,
+                            kappa_dependent: bool = True) -> Certificate:
     """Robust stability of ``A(θ, κ) = A0 + θ A1 + κ A2`` on a box, κ possibly time-varying.
 
     Parameters
@@ -397,6 +398,13 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
         Verification margin (see :class:`~lmi.certificate.Certificate`).
     p_bound : float
         ``P <= p_bound·I`` at the vertices in the normalised data (keeps the SDP bounded).
+    kappa_dependent : bool
+        False: ``P2 = 0``, a Lyapunov function P(θ) common to every κ (the rate term then
+        vanishes, L is affine in κ and only the Bernstein coefficients at κ̂ = 0 and 1 are
+        imposed: 2 + 6 + 2 LMI blocks and two matrix variables instead of 4 + 18 + 4 and
+        three). A smaller SDP, more conservative; the certificate (with ``P2 = 0``) is
+        checked against the same full set of LMIs, and then also holds for any time
+        variation of κ in its interval.
 
     Returns
     -------
@@ -438,8 +446,10 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
             # rounded up (sound): a certificate for a larger rate holds for every smaller one
             float(np.nextafter(float(kappa_rate) * s / hk * (1 + 1e-12), np.inf))}
     with_rate = data["rate"] > 0
-    Q = [cp.Variable((n, n), symmetric=True) for _ in range(3)]
+    Q = [cp.Variable((n, n), symmetric=True) for _ in range(3 if kappa_dependent else 2)]
     var = dict(zip(("P0", "P1", "P2"), Q))
+    if not kappa_dependent:
+        var["P2"] = np.zeros((n, n))
     cons = []
     I = np.eye(n)
 
@@ -453,10 +463,18 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
             return np.zeros((m, k))
 
     slack = cp.Variable()
+    # with P2 = 0 the κ̂ = 1/2 coefficients are the means of those at 0 and 1, the two rate
+    # signs coincide and the vertices k = 0, 1 carry the same P: those LMIs are implied
+    keep = (lambda name: True) if kappa_dependent else (
+        lambda name: name[0] == "P" and name[-1] == "0"
+        or name[0] == "B" and name[2] in "02" and name[-1] == "+")
     for c in _box_builders(with_rate):
+        if not keep(c.name):
+            continue
         F = c.builder(data, var, _CvxXp)
         cons.append(0.5 * (F + F.T) >> slack * I if c.name.startswith("B") else F >> I)
-    cons += [_pvert_builder(t, k)(data, var, None) << p_bound * I for t in (0, 1) for k in (0, 1)]
+    cons += [_pvert_builder(t, k)(data, var, None) << p_bound * I for t in (0, 1)
+             for k in ((0, 1) if kappa_dependent else (0,))]
     cons.append(slack <= 1)
     # the largest strictness the bounded P allows: well centred, and > 0 iff certifiable here
     prob = cp.Problem(cp.Maximize(slack), cons)
@@ -464,10 +482,13 @@ def box_parameter_stability(A0, A1, A2, theta_interval, kappa_interval, *,
     if any(v.value is None for v in Q):
         vals = {"P0": None, "P1": None, "P2": None}
     else:
-        vals = {k: 0.5 * (v.value + v.value.T) for k, v in var.items()}
+        vals = {k: 0.5 * (v.value + v.value.T) for k, v in zip(("P0", "P1", "P2"), Q)}
+        if not kappa_dependent:
+            vals["P2"] = np.zeros((n, n))
     info = {"solve_s": wall, "time_scale": s, "theta_interval": (tl, th),
             "slack": None if slack.value is None else float(slack.value),
-            "kappa_interval": (kl, kh), "kappa_rate": kappa_rate}
+            "kappa_interval": (kl, kh), "kappa_rate": kappa_rate,
+            "kappa_dependent": bool(kappa_dependent)}
     return make_certificate(kind="box_parameter_stability", solver_status=status, solver=solver,
                             data=data, variables=vals, constraints=_box_builders(with_rate),
                             value=0.0 if vals["P0"] is not None else None, margin=margin,
@@ -504,7 +525,8 @@ def _exact_similar(mats, M):
 def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, *,
                                     kappa_rate: float | None = None, transform=None,
                                     sdpa_options: dict | None = None,
-                                    alternatives=()) -> Certificate:
+                                    alternatives=(), common_kappa_first: bool = False
+                                    ) -> Certificate:
     """:func:`box_parameter_stability` for multi-time-scale data, verified in exact arithmetic.
 
     Loops whose modes span many decades (10⁻⁶ … 10⁶ rad/s) need Lyapunov matrices with
@@ -535,6 +557,11 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
         step 1 and step 2 on H A H⁻¹ (formed exactly from the original data; route
         ``label + "+clarabel"``). They only change the cost: a singular or non-finite H is
         skipped, and a result counts only after the same exact check.
+    common_kappa_first : bool
+        Before step 2, solve the smaller SDP with P independent of κ
+        (``box_parameter_stability(kappa_dependent=False)``, SDPA in multiprecision; route
+        ``common_kappa+sdpa_gmp``); a certificate from it is checked against the full set of
+        LMIs like any other.
 
     Returns
     -------
@@ -556,10 +583,11 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
     exact, M, _ = _exact_similar(mats, T)
     attempts = []
 
-    def attempt(ex, Mcur, label, opts, p_bound=1e8):
+    def attempt(ex, Mcur, label, opts, p_bound=1e8, kappa_dependent=True):
         flo = [np.array(E, dtype=float) for E in ex]
         c = box_parameter_stability(*flo, theta_interval, kappa_interval, kappa_rate=kappa_rate,
-                                    solver_options=opts, p_bound=p_bound)
+                                    solver_options=opts, p_bound=p_bound,
+                                    kappa_dependent=kappa_dependent)
         rec = {"step": label, "status": c.status, "solver_status": str(c.solver_status),
                "slack": c.info.get("slack"), "solve_s": c.info.get("solve_s")}
         out = None
@@ -607,6 +635,12 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
             attempts.append({"step": "sdpa_gmp", "status": "unavailable"})
             sd = None
     best = c0
+    if sd is not None and common_kappa_first:
+        # the smaller SDP first (P independent of κ: 10 LMI blocks, two matrix variables)
+        _, ok = attempt(exact, M, "common_kappa+sdpa_gmp", sd, p_bound=1e14,
+                        kappa_dependent=False)
+        if ok is not None:
+            return ok
     if sd is not None:
         ch, ok = attempt(exact, M, "sdpa_gmp", sd, p_bound=1e14)
         if ok is not None:

@@ -215,7 +215,7 @@ def modal_preconditioner(controller, tau_range, kappa_interval, Ke=1.0e6):
 
 
 def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
-                          hints=(), modal=True):
+                          hints=(), modal=True, common_kappa=True):
     """The rate-bounded Lyapunov certificate (``lmi.Certificate``, exactly verified or not).
 
     ``lmi.box_parameter_stability_refined`` on the model of ``_lyapunov_data``. Each matrix
@@ -251,7 +251,8 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
     cert = box_parameter_stability_refined(A00, A1, A2, th, kappa_interval, kappa_rate=rate,
                                            transform=M,
                                            sdpa_options=_SDPA_OPTIONS if use_sdpa else {},
-                                           alternatives=() if Hm is None else (("modal", Hm),))
+                                           alternatives=() if Hm is None else (("modal", Hm),),
+                                           common_kappa_first=common_kappa)
     if tried:
         cert = dataclasses.replace(cert, info=dict(cert.info, attempts=tried + list(
             cert.info.get("attempts", []))))
@@ -274,7 +275,7 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=
     else:
         # the strictness of the loop's own route (a hint's problem is normalised differently)
         slacks = [a["slack"] for a in attempts if a.get("slack") is not None
-                  and not a["step"].startswith(("hint+", "modal+"))]
+                  and not a["step"].startswith(("hint+", "modal+", "common_kappa+"))]
         out["best_slack"] = max(slacks) if slacks else None
     return out, cert
 

@@ -57,3 +57,20 @@ def test_bad_input():
         box_parameter_stability(A0, A1, A2, (0, 1), (1.0, 4.0), kappa_rate=-1.0)
     with pytest.raises(ValueError, match="A2"):
         box_parameter_stability(A0, A1, np.full((2, 2), np.nan), (0, 1), (1.0, 4.0))
+
+
+def test_kappa_independent_certificate_covers_any_variation():
+    """P2 = 0 (``kappa_dependent=False``): a common Lyapunov function of every κ, checked
+    against the full set of LMIs; it certifies even a huge rate where one exists (well damped
+    oscillator), and refuses the lightly damped one that fast switching destabilises."""
+    _, A1, A2 = _oscillator(1, 4)
+    A0 = np.array([[0.0, 1.0], [0.0, -2.0]])          # damping 2
+    c = box_parameter_stability(A0, A1, A2, (0.0, 0.0), (1.0, 4.0), kappa_rate=1e3,
+                                kappa_dependent=False)
+    assert c.status == "certified" and c.verify(exact=True)
+    assert not np.any(np.asarray(c.variables["P2"]))
+    assert len(c.constraints) == 4 + 18            # the full set, not the 10 of the SDP
+    A0 = np.array([[0.0, 1.0], [0.0, -0.1]])
+    light = box_parameter_stability(A0, np.zeros((2, 2)), A2, (0, 0), (0.5, 1.5),
+                                    kappa_rate=1e-3, kappa_dependent=False)
+    assert light.status != "certified"
