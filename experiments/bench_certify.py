@@ -8,10 +8,12 @@ configurations, rate-bounded):
 
 ``earlier``
     the route of the previous release: Clarabel on the default similarity, then SDPA-GMP
-    (one thread), the congruence with its solution, re-solve (``certify_loop(modal=False)``).
+    (one thread), the congruence with its solution, re-solve
+    (``certify_loop(modal=False, common_kappa=False)``).
 ``now``
     the same, with the centre loop's real modal basis tried by Clarabel before the
-    multiprecision step (``certify_loop()``; route ``modal+clarabel`` when that certifies).
+    multiprecision step (route ``modal+clarabel``) and the smaller multiprecision SDP with P
+    independent of the configuration before the full one (``common_kappa+sdpa_gmp``).
 
 Every certificate counts only after the exact re-check, in both routes. CPU seconds are those
 of this process (SDPA and Clarabel run in it).
@@ -92,9 +94,9 @@ def hard_members():
             ("pd[omega0=478,delta=1e6]", fc(design_pd_paper(478.0, 1.0e6), "g"))]
 
 
-def _route_run(c, modal):
+def _route_run(c, new):
     t, tc = time.perf_counter(), time.process_time()
-    r = certify_loop(c, (1 / 800, 1 / 200), modal=modal)
+    r = certify_loop(c, (1 / 800, 1 / 200), modal=new, common_kappa=new)
     return {"wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - tc,
             "status": r.status, "route": r.routes.get("lmi_rate", {}).get("route")}
 
@@ -257,7 +259,7 @@ def main(argv=None) -> int:
         rows = []
         for label, c in hard_members():
             row = {"member": label, "order": c.order,
-                   "earlier": _route_run(c, modal=False), "now": _route_run(c, modal=True)}
+                   "earlier": _route_run(c, new=False), "now": _route_run(c, new=True)}
             rows.append(row)
             print(f"{label:42s} earlier {row['earlier']['cpu_s']:6.1f} s CPU "
                   f"({row['earlier']['status']}, {row['earlier']['route']})  now "

@@ -224,7 +224,9 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
     with the full route (with ``use_sdpa=False`` only its Clarabel steps). With
     ``modal=True`` the centre loop's real modal basis (``modal_preconditioner``) is that
     route's alternative similarity: tried with Clarabel after the default similarity and
-    before the multiprecision step (route ``modal+clarabel``). Whatever route certifies,
+    before the multiprecision step (route ``modal+clarabel``). With ``common_kappa=True`` the
+    multiprecision step first solves the SDP with P independent of κ (route
+    ``common_kappa+sdpa_gmp``). Whatever route certifies,
     the certificate counts only after ``Certificate.verify(exact=True)``.
     """
     from lmi import box_parameter_stability_refined
@@ -260,10 +262,10 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
 
 
 def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=(),
-               modal=True):
+               modal=True, common_kappa=True):
     t0 = time.perf_counter()
     cert = _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_sdpa,
-                                 hints, modal=modal)
+                                 hints, modal=modal, common_kappa=common_kappa)
     attempts = [{k: v for k, v in a.items()} for a in cert.info.get("attempts", [])]
     out = {"status": "certified" if cert.status == "certified" else "not_certified",
            "route": cert.info.get("route"), "attempts": attempts,
@@ -286,7 +288,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                  use_sdpa: bool = True, lyapunov: bool = True,
                  hints=(),
                  stiffness_range_N_per_m: tuple[float, float] | None = None,
-                 modal: bool = True) -> LoopCertificate:
+                 modal: bool = True, common_kappa: bool = True) -> LoopCertificate:
     """Decide robust stability of a force controller's loop over τ_m and all configurations.
 
     Parameters
@@ -314,6 +316,10 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
     modal : bool
         Try the centre loop's real modal basis (``modal_preconditioner``) with Clarabel
         before the multiprecision step (cost only; False: the earlier route).
+    common_kappa : bool
+        Solve the smaller multiprecision SDP with P independent of κ' before the full one
+        (``lmi.box_parameter_stability(kappa_dependent=False)``; cost only, a certificate
+        from it is checked against the full LMI set; False: the earlier route).
     stiffness_range_N_per_m : (float, float), optional
         True surface stiffness range [K_lo, K_hi] (N/m); the law keeps dividing by the
         nominal ``stiffness_N_per_m``. The frozen route becomes
@@ -364,7 +370,7 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
                                + "; rate-bounded Lyapunov route not run",
                                wall_s=time.perf_counter() - t0, **common)
     lmi_r, cert = _lmi_route(controller, (lo, hi), kap, rate, stiffness_N_per_m, use_sdpa,
-                             hints, modal=modal)
+                             hints, modal=modal, common_kappa=common_kappa)
     routes["lmi_rate"] = lmi_r
     if lmi_r["status"] == "certified":
         # the rate-bounded certificate covers constant κ too, so it alone proves stability
