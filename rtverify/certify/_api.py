@@ -333,9 +333,10 @@ def omega0_limit_lmi(kind: str, tau_m_s: float, delta_rad_s: float | None = None
 
     def ok(w, use_sdpa=False):
         ctrl = make_controller(kind, w, delta_rad_s, **design_options)
-        # the table's chain of preconditioned Clarabel steps, without the modal basis
+        # the table's chain of preconditioned Clarabel steps (seeded by the full
+        # multiprecision SDP), without the modal basis and the kappa-independent SDP
         r, cert = _lmi_route(ctrl, (lo_tau, tau), (k0, k1), rate, Ke, use_sdpa,
-                             hints[-2:][::-1], modal=False)
+                             hints[-2:][::-1], modal=False, common_kappa=False)
         H = preconditioner_of(cert)
         if H is not None:
             hints.append(H)
