@@ -29,12 +29,10 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 from lmi.bisection import bisect_boundary
 from rtverify.certify import (certify_margin, kappa_range, omega0_limit_analytic,
                               pd_omega0_limit_closed_form)
-from rtverify.certify._table import PAPER_TAUS_S, floquet_limits_batched, stability_table
+from rtverify.certify._table import floquet_limits_batched, stability_table
 
 
 def _fmt(x, nd=0):

@@ -416,7 +416,6 @@ def _fold_controller(Ak, Bk, Ck, Dk, ny, filt: _KnownFilter | None):
     """Controller on [y; x_K] -> controller on y, with the x_K filter inside."""
     if filt is None:
         return Ak, Bk, Ck, Dk
-    nc = Ak.shape[0]
     Bcy, Bcx = Bk[:, :ny], Bk[:, ny:]
     Dcy, Dcx = Dk[:, :ny], Dk[:, ny:]
     AF, BFy, BFu = filt.AF, filt.BFy, filt.BFu

@@ -673,7 +673,7 @@ def _riccati_bound(A, B, C, D, est, rtol, margin, limit):
 
 
 def _hinf_norm_lmi_attempt(A, B, C, D, coords, rtol, solver_options, margin):
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    n, m = A.shape[0], B.shape[1]
     T, Tinv, cinfo = coords
     As, Bs, Cs = Tinv @ A @ T, Tinv @ B, C @ T
     w = _scaling.pow2(_scaling.characteristic_frequency(As)) if n else 1.0
@@ -900,7 +900,6 @@ def h2_norm(sys, *, method: str = "gramian", rtol: float = 1e-7, solver_options=
     if np.any(D != 0):
         raise ValueError("`sys` must be strictly proper (D = 0) for a finite H2 norm; got "
                          f"max|D| = {np.max(np.abs(D)):.3g}")
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
     if _constant_gain(A, B, C):
         info = {"constant_gain": True, "reason": "the transfer function is 0: its H2 norm is 0 "
                 "(a strict LMI cannot certify 0)"}
@@ -1091,7 +1090,7 @@ def brl_certificate(sys, gamma: float, *, margin: float = DEFAULT_MARGIN,
     c = _scaling.pow2(gamma)
     e = _scaling.balance_states(A / w, B / w, C / c)
     As, Bs, Cs = _scaling.apply_state_scaling(e, A / w, B / w, C / c)
-    Ds, ts = D / c, t / (c * c)
+    Ds = D / c
     if gamma_riccati is None:
         try:
             gn = hinf_norm_hamiltonian(control.ss(As, Bs, Cs, Ds)).value * c

@@ -31,4 +31,9 @@ __all__ = [
     "hinf_feasible",
     "maximize_parameter",
     "scale_frequency",
+    "CLOSED_LOOP_RTOL",
+    "SDP_STRICTNESS",
+    "XY_BOUND",
+    "H2_CONSTRAINTS",
+    "HINF_CONSTRAINTS",
 ]

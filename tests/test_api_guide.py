@@ -25,7 +25,6 @@ def test_api_guide_runs_and_agrees(capsys):
     # 1: a SISO controller
     assert out[0].split()[:2] == ["1", "1"]
     # 2: the analytic margin of the brought PD against the closed form route of the library
-    from rtverify.certify import lag_margin
     tau_s = float(re.search(r"tau_max = ([0-9.]+) ms", out[1]).group(1)) * 1e-3
     assert ns["margin"].tau_max_s == pytest.approx(tau_s, rel=1e-3)
     assert ns["loop"].status in ("certified", "unstable", "not_certified")

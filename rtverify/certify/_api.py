@@ -14,7 +14,7 @@ from rtverify._io import finite_or_none
 from rtverify._validate import check_positive
 from rtverify.certify._floquet import floquet_multipliers
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
-from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
+from rtverify.certify._margin import (margin_over_kappa, pd_lag_margin_closed_form,
                                       pd_omega0_limit_closed_form)
 from rtverify.controller import ForceController, as_force_controller, pd_controller
 from rtverify.model import StudyParams

@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rtverify.controller import ForceController, as_force_controller
-from rtverify.model import (StudyParams, TaskParams, inertia, inverse_kinematics, jacobian,
+from rtverify.model import (StudyParams, inertia, inverse_kinematics, jacobian,
                             joint_acceleration)
 
 __all__ = [

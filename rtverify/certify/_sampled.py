@@ -48,11 +48,11 @@ from fractions import Fraction
 import numpy as np
 import scipy.linalg as sla
 
-from lmi.discrete import (interval_ball, schur_certificate, schur_certificate_taylor,
+from lmi.discrete import (interval_ball, schur_certificate_taylor,
                           spectral_radius_float, unstable_eigenvalue, working_precision,
                           zoh_enclosure, zoh_enclosure_with_derivatives)
 from rtverify.certify._linear import kappa_range
-from rtverify.controller import ForceController, as_force_controller
+from rtverify.controller import as_force_controller
 from rtverify.model import StudyParams
 
 __all__ = ["DiscreteController", "discretise_controller", "sampled_loop_matrix",
@@ -552,8 +552,6 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
         w = witness_at(t, r, kap, K)
         if w is not None:
             return done("unstable", _witness_text(w), witness=w, max_spectral_radius=rho_max)
-
-    import flint
 
     th_a, th_b = 1.0 / tb, 1.0 / ta          # float; the balls below are widened to cover
     box0 = (th_a * (1 - 2.0**-50), th_b * (1 + 2.0**-50), k_a, k_b, r_a, r_b)

@@ -41,15 +41,25 @@ class TableRow:
     tau_max_at_400_certified: bool
 
 
-def floquet_limits_batched(cases, *, params: StudyParams | None = None, n_grid: int = 6,
-                           n_rounds: int = 3, n_steps: int = 250,
-                           newton_iterations: int = 2) -> list[float]:
+def floquet_limits_batched(cases, *, params: StudyParams | None = None, n_grid: int = 8,
+                           n_rounds: int = 3, n_steps: int = 400,
+                           newton_iterations: int = 3) -> list[float]:
     """Floquet ω0 limits for many cases at once.
+
+    The defaults are the resolution of :func:`rtverify.certify.omega0_limit_floquet` (the
+    ``rtverify limit`` command): the same grid, steps per period and Newton iterations, so a
+    table entry agrees with that command to ≈ 0.01 rad/s.
 
     Parameters
     ----------
     cases : sequence of dict
         ``kind``, ``tau_m_s``, ``bracket`` (lo, hi) rad/s, optional ``delta_rad_s``.
+    n_grid, n_rounds : int
+        ω0 points per round and rounds of bracket narrowing.
+    n_steps : int
+        Integration steps per task period of the periodic orbit.
+    newton_iterations : int
+        Newton refinements of the periodic orbit.
 
     Returns
     -------

@@ -19,8 +19,7 @@ from rtverify._validate import check_positive
 from rtverify.controller import ForceController, pd_controller
 from rtverify.design._bandwidth import bandwidth
 from rtverify.design._reduce import (identify_vanishing_pole, minimal_realization,
-                                     remove_pole_factor, balance_controller,
-                                     hankel_singular_values)
+                                     remove_pole_factor, balance_controller)
 from rtverify.design._riccati import central_hinf_controller, h2_controller_slycot, hinf_exists
 from rtverify.design._verify import (closed_loop_max_real, complementary_sensitivity,
                                      h2_norm_strictly_proper, weighted_hinf_norm)

@@ -418,7 +418,6 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
     noisy run.
     """
     N = y_init.shape[0]
-    n = Cc.shape[1]
     q = period_steps
     qi = int(math.floor(q + 1e-9))
     frac_q = q - qi

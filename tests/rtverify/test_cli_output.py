@@ -3,9 +3,7 @@ in the JSON, summary tables for `limit` and `refute`, absolute output paths, and
 that are drawn from the start of a stage."""
 
 import argparse
-import io
 import json
-import math
 import time
 from pathlib import Path
 

@@ -14,7 +14,7 @@ from rtverify.design import (DEFAULT_DELTA_FACTOR, DEFAULT_EPS_REL, DEFAULT_W2_R
                              design_controller, design_h2, design_hinf, hinf_exists, max_rho,
                              pd_bandwidth, pd_closed_loop, remove_pole_factor, scale_controller)
 from rtverify.design._riccati import central_hinf_controller
-from rtverify.design._verify import complementary_sensitivity, freqresp_siso
+from rtverify.design._verify import freqresp_siso
 
 OMEGA0_TABLE = [100.0 * k for k in range(1, 11)]
 
