@@ -10,8 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.signal import cont2discrete
 
 from rtverify._validate import check_positive
 from rtverify.controller import ForceController
@@ -79,6 +77,8 @@ def discretise(ctrl: ForceController, T_s: float, method: str = "tustin",
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A
         M[:n, n] = B[:, 0]
+        from scipy.linalg import expm      # here: scipy is slow to import for a one-run CLI
+
         E = expm(M * T_s)
         return DiscreteController(E[:n, :n], E[:n, n].copy(), C[0].copy(), D, D_back, T_s,
                                   method)
@@ -87,6 +87,8 @@ def discretise(ctrl: ForceController, T_s: float, method: str = "tustin",
                          f"got {prewarp_rad_s!r}")
     # the bilinear transform at T' = 2/c is s → c (z − 1)/(z + 1)
     T_eff = 2.0 / tustin_constant(T_s, prewarp_rad_s)
+    from scipy.signal import cont2discrete  # here: scipy.signal takes ≈ 1 s to import
+
     Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, np.array([[D]])), T_eff, method="bilinear")
     return DiscreteController(np.asarray(Ad), np.asarray(Bd)[:, 0].copy(),
                               np.asarray(Cd)[0].copy(), float(np.asarray(Dd).item()), D_back,

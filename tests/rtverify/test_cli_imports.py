@@ -12,7 +12,9 @@ import sys
 import numpy as np
 import pytest
 
-HEAVY = ("control", "cvxpy", "pandas", "matplotlib", "dask", "sympy")
+HEAVY = ("control", "cvxpy", "pandas", "matplotlib", "dask", "sympy",
+         # scipy's slow-to-import subpackages (scipy.signal alone takes ≈ 1 s, with scipy.stats)
+         "scipy.signal", "scipy.stats", "scipy.interpolate")
 
 _PROBE = """
 import json, sys, io, contextlib
@@ -20,7 +22,7 @@ from rtverify.cli import main
 buf = io.StringIO()
 with contextlib.redirect_stdout(buf):
     rc = main({argv!r})
-print(json.dumps({{"rc": rc, "modules": sorted(m for m in sys.modules if "." not in m)}}))
+print(json.dumps({{"rc": rc, "modules": sorted(sys.modules)}}))
 """
 
 
