@@ -12,11 +12,13 @@ Table 2: the δ readings of the PD at τ_m = 1/400 s: τ_max at ω0 = 400 and 80
 and Floquet ω0 limits.
 
 Usage: python experiments/stability_table.py [--out DIR] [--data FILE] [--workers N]
-[--no-simulation]
+[--no-simulation] [--timing FILE]
 
 ``--data docs/data/stability_table.json`` writes the results file from which the README's and
 docs/certify.md's tables are generated (``python experiments/update_docs.py``); it records the
 code version of the modules that compute it, so the docs test notices a file from older code.
+``--timing docs/data/stability_table_timing.json`` records the wall time of each stage, the CPU
+time of the processes and the load average (docs/certify.md §8).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import argparse
 import csv
 import math
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -90,6 +93,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-delta", action="store_true", help="skip the δ table")
     ap.add_argument("--data", default=None, metavar="FILE",
                     help="write the results file (JSON) the docs' tables are generated from")
+    ap.add_argument("--timing", default=None, metavar="FILE",
+                    help="write the stage timings, CPU time and load average (JSON)")
     args = ap.parse_args(argv)
     if args.workers < 1:
         print("error: argument --workers must be >= 1", file=sys.stderr)
@@ -99,6 +104,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     t0 = time.perf_counter()
+    load_start = os.getloadavg()[0]
     rows, timing = stability_table(simulate=not args.no_simulation, workers=args.workers)
     head = ["controller", "tau_m_s", "omega0_max_analytic_rad_s", "omega0_max_lmi_rad_s",
             "omega0_max_floquet_rad_s", "omega0_max_simulated_rad_s",
@@ -149,7 +155,20 @@ def main(argv=None) -> int:
         path = write_results_file(args.data, payload, script="experiments/stability_table.py",
                                   modules=("rtverify.certify._table",))
         print(f"results file: {path}", file=sys.stderr)
-    print(f"\ntotal wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    total = time.perf_counter() - t0
+    print(f"\ntotal wall time {total:.1f} s", file=sys.stderr)
+    if args.timing:
+        from rtverify.report._docs import write_results_file
+        cpu = sum(getattr(resource.getrusage(w), f) for w in (resource.RUSAGE_SELF,
+                                                             resource.RUSAGE_CHILDREN)
+                  for f in ("ru_utime", "ru_stime"))
+        write_results_file(args.timing, {
+            "cores": os.cpu_count(), "workers": args.workers, "load_avg_1min_start": load_start,
+            "load_avg_1min_end": os.getloadavg()[0], "table_wall_s": timing["total_s"],
+            "stages_s": {k: v for k, v in timing.items() if k != "total_s"},
+            "script_wall_s": total, "script_cpu_s": cpu},
+            script="experiments/stability_table.py --out docs/data --timing "
+                   "docs/data/stability_table_timing.json", modules=None)
     return 0
 
 

@@ -4,7 +4,10 @@ A fragment is the Markdown between ``<!-- name -->`` and ``<!-- /name -->``; the
 results files (docs/data/*.json) and renderers are registered in ``rtverify.report._docs``.
 Re-run the experiment that writes a results file first (the file names its command), then
 this script; ``tests/test_docs_fragments.py`` fails while a fragment differs from its
-rendering or a results file is from older code.
+rendering or a results file is from older code. It also drops the lines of
+docs/data/hand_typed_numbers.txt (numbers written by hand before they were generated) that are
+no longer in the docs; ``tests/test_docs_numbers.py`` fails on a hand-typed number that file
+does not list.
 
 Usage: python experiments/update_docs.py [--check]
 """
@@ -15,7 +18,8 @@ import argparse
 import sys
 
 from rtverify._io import atomic_write_text
-from rtverify.report._docs import check_text, doc_files, stale_results_files, update_text
+from rtverify.report._docs import (HAND_TYPED, check_text, doc_files, new_hand_typed,
+                                   shrink_hand_typed, stale_results_files, update_text)
 
 
 def main(argv=None) -> int:
@@ -34,6 +38,12 @@ def main(argv=None) -> int:
         if new != text:
             atomic_write_text(path, new)
             print(f"updated {path}")
+    if args.check:
+        problems += [f"hand-typed number (not in {HAND_TYPED}): {ln}" for ln in new_hand_typed()]
+    else:
+        dropped = shrink_hand_typed()
+        if dropped:
+            print(f"{HAND_TYPED}: dropped {dropped} line(s) no longer in the docs")
     for p in problems:
         print(p, file=sys.stderr)
     return 1 if problems and args.check else 0

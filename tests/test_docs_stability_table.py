@@ -41,7 +41,7 @@ def _table_rows(text: str, header_start: str) -> dict:
 
 @pytest.mark.parametrize("doc, header, label_index", [
     ("README.md", "| controller | τ_m (s) | analytic | LMI |", 0),
-    ("docs/certify.md", "| controller | τ_m (s) | ω0 analytic | ω0 LMI |", 1),
+    ("docs/certify.md", "| controller | τ_m (s) | ω0 analytic | ω0 LMI |", 0),
 ])
 def test_stability_table_matches_results_file(doc, header, label_index):
     rows = _table_rows((ROOT / doc).read_text(), header)
@@ -100,3 +100,15 @@ def test_certify_speed_rows_match_bench_results_file():
     assert all(d[f"cold_status_{n}"] == "certified" for n in names)
     assert all(d[f"hinted_route_{n}"] == "sdpa_gmp" for n in names)     # "no gain"
     assert f"{d['lmi_clarabel_s_pd']:.1f} s PD" in text
+
+
+def test_floquet_column_agrees_with_the_limit_command():
+    """The table's batched Floquet column (one batch for all rows, brackets from the analytic
+    limit) against `omega0_limit_floquet`, the route of the `limit` command (its own bracket),
+    at PD, τ_m = 1/800 s, where the two once differed by 6 rad/s."""
+    from rtverify.certify import omega0_limit_floquet
+
+    row = next(r for r in _csv("stability_table.csv")
+               if r["controller"] == "pd" and math.isclose(float(r["tau_m_s"]), 1 / 800))
+    w, _ = omega0_limit_floquet("pd", 1 / 800)
+    assert abs(float(row["omega0_max_floquet_rad_s"]) - w) < 0.1, (row, w)

@@ -294,8 +294,7 @@ def _stab_row(r, first_only_tau=True):
             f"{_num(r['omega0_max_no_lagged_compensation_rad_s'])} | ")
 
 
-# "stability-table": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("stability-table", _STAB)
 def _stability_table(res: dict) -> str:
     lines = ["| controller | τ_m (s) | analytic | LMI | Floquet | simulated | w/o lagged comp. "
              "| τ_max @ 400 (ms) |", "|---|---|---:|---:|---:|---:|---:|---:|"]
@@ -326,13 +325,12 @@ def _row(res, kind, tau_s):
                 if r["controller"] == kind and math.isclose(r["tau_m_s"], tau_s))
 
 
-# "pd-limits-400": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("pd-limits-400", _STAB)
 def _pd_limits_400(res: dict) -> str:
     r = _row(res, "pd", 1 / 400)
     return (f"PD limit at τ_m = 1/400 s is {_num(r['omega0_max_analytic_rad_s'])} rad/s (worst "
-            f"frozen configuration, certified), {_num(r['omega0_max_lmi_rad_s'])} rad/s (LMI, "
-            f"all configurations and τ_m ∈ [1/800, 1/400]), "
+            f"frozen configuration, certified), {_num(r['omega0_max_lmi_rad_s'])} rad/s "
+            "(Lyapunov certificate, all configurations and τ_m ∈ [1/800, 1/400]), "
             f"{_num(r['omega0_max_floquet_rad_s'], 1)} rad/s (Floquet multipliers of the "
             f"nonlinear periodic orbit) and {_num(r['omega0_max_simulated_rad_s'], 1)} rad/s "
             "(simulation, whole-period growth test)")
@@ -345,8 +343,7 @@ def _h2_limits_400(res: dict) -> str:
             f"{_num(r['omega0_max_floquet_rad_s'])} Floquet")
 
 
-# "stability-table-full": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("stability-table-full", _STAB)
 def _stability_table_full(res: dict) -> str:
     lines = ["| controller | τ_m (s) | ω0 analytic | ω0 LMI | ω0 Floquet | ω0 simulated "
              "| ω0 w/o lagged comp. | τ_max @ ω0=400 (ms) |",
@@ -666,3 +663,148 @@ def _bench_cli(res: dict) -> str:
                  "machine every wall time, `python -c pass` included, grows; the CPU time of "
                  "the process (user + system) much less)")
     return "\n" + "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ hand-typed numbers
+#: Contexts in which a digit is not a result (a number the code computes), with the reason.
+#: Everything else outside a generated fragment, a code span or a code block is a
+#: hand-typed number: ``hand_typed_numbers`` finds it, and the docs test fails on one that is
+#: not in the (shrinking) list of those not yet generated.
+NOT_A_RESULT = (
+    (r"(?:Sec(?:tion)?s?\.?|§|Figs?\.|Tables?|[Ee]qs?\.|formula|[Ee]quation|item|claim)\s*"
+     r"\(?\d+(?:\.\d+)*\)?(?:\s*(?:[–-]|and|,)\s*\d+(?:\.\d+)*)*",
+     "a reference to a section, figure, table, equation or list item"),
+    (r"^\s*(?:#+\s*)?\d+(?:\.\d+)*\.\s", "the number of a heading or of a list item"),
+    (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
+    (r"(?<=[A-Z][a-z]) (?:19|20)\d\d\b", "the year of a cited publication"),
+    (r"\(\d+[a-z]?\)", "an equation number of the paper"),
+    (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
+     r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
+     r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
+     "an input: the value of a parameter at which something is evaluated"),
+    (r"\b1/\d{3}\b", "a drive time constant τ_m = 1/800 … 1/200 s (an input of the paper)"),
+    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+", "part of a name (ω0, θ2, W2, H2, m1, x1)"),
+    (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
+     "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
+)
+_NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
+
+#: Parts of the docs not scanned (file, heading the part starts with, None: the whole file;
+#: the part ends at the next heading of the same or a higher level): the refutation's
+#: write-up, whose table and verdict factors tests/test_readme_refute.py compares with the
+#: generated refutation table, and whose other numbers are still to be generated.
+NOT_SCANNED = (
+    ("docs/refute.md", None),
+    ("README.md", "## Refutation"),
+)
+
+
+def _without_code(text: str) -> str:
+    """``text`` with fragments, HTML comments, code blocks, code spans and link targets
+    blanked (line structure kept)."""
+    def blank(m):
+        return re.sub(r"[^\n]", " ", m.group(0))
+    text = _MARK.sub(blank, text)
+    text = re.sub(r"<!--.*?-->", blank, text, flags=re.S)
+    text = re.sub(r"```.*?```", blank, text, flags=re.S)
+    text = re.sub(r"`[^`\n]*`", blank, text)
+    return re.sub(r"\]\([^)\s]*\)", lambda m: "]" + " " * (len(m.group(0)) - 1), text)
+
+
+def _sections_checked_elsewhere(name: str, text: str) -> list[tuple[int, int]]:
+    spans = []
+    for f, head in NOT_SCANNED:
+        if f != name:
+            continue
+        if head is None:
+            return [(0, len(text))]
+        i = text.find("\n" + head)
+        if i < 0:
+            continue
+        level = len(head) - len(head.lstrip("#"))
+        m = re.compile(r"\n#{1,%d} " % level).search(text, i + 1)
+        spans.append((i, m.start() if m else len(text)))
+    return spans
+
+
+def hand_typed_numbers(text: str, name: str = "") -> list[str]:
+    """The lines of a doc that hold a hand-typed number (one outside a generated fragment,
+    code, and the contexts of :data:`NOT_A_RESULT`), whitespace-normalised.
+
+    Parameters
+    ----------
+    text : str
+        Markdown.
+    name : str
+        Its path relative to the repository root (for :data:`NOT_SCANNED`).
+    """
+    plain = _without_code(text)
+    for a, b in _sections_checked_elsewhere(name, plain):
+        plain = plain[:a] + re.sub(r"[^\n]", " ", plain[a:b]) + plain[b:]
+    out = []
+    for line in plain.splitlines():
+        if re.search(r"\d", _NOT_A_RESULT.sub(" ", line)):
+            out.append(" ".join(line.split()))
+    return out
+
+
+#: The lines with hand-typed numbers written before the numbers were generated
+#: (``name: line``, one a line): the docs test fails on any other, and
+#: ``experiments/update_docs.py`` drops the ones that are gone, so the list only shrinks.
+HAND_TYPED = "docs/data/hand_typed_numbers.txt"
+
+
+def hand_typed_lines(root: Path = ROOT) -> list[str]:
+    """``name: line`` for every hand-typed number line of README.md and docs/*.md."""
+    return [f"{p.relative_to(root).as_posix()}: {ln}" for p in doc_files(root)
+            for ln in hand_typed_numbers(p.read_text(), p.relative_to(root).as_posix())]
+
+
+def read_hand_typed(root: Path = ROOT) -> list[str]:
+    """The entries of :data:`HAND_TYPED` (comment lines start with #)."""
+    path = root / HAND_TYPED
+    if not path.is_file():
+        return []
+    return [ln for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
+
+
+def new_hand_typed(root: Path = ROOT) -> list[str]:
+    """Hand-typed number lines of the docs that :data:`HAND_TYPED` does not list."""
+    from collections import Counter
+    extra = Counter(hand_typed_lines(root)) - Counter(read_hand_typed(root))
+    return sorted(extra.elements())
+
+
+def shrink_hand_typed(root: Path = ROOT) -> int:
+    """Drop the entries of :data:`HAND_TYPED` whose line is gone from the docs; returns how
+    many were dropped (none is ever added)."""
+    from collections import Counter
+    path = root / HAND_TYPED
+    if not path.is_file():
+        return 0
+    have = Counter(hand_typed_lines(root))
+    keep, dropped = [], 0
+    for ln in path.read_text().splitlines():
+        if not ln or ln.startswith("#"):
+            keep.append(ln)
+        elif have[ln] > 0:
+            have[ln] -= 1
+            keep.append(ln)
+        else:
+            dropped += 1
+    if dropped:
+        atomic_write_text(path, "\n".join(keep) + "\n")
+    return dropped
+
+
+# ------------------------------------------------------------------ stability table timing
+@fragment("stability-table-timing", "docs/data/stability_table_timing.json")
+def _stability_table_timing(res: dict) -> str:
+    s = res["stages_s"]
+    return (f"{res['table_wall_s']:.0f} s wall on {res['cores']} cores ({res['workers']} "
+            f"processes, {res['script_cpu_s']:.0f} s CPU, load average "
+            f"{res['load_avg_1min_start']:.1f} at the start and {res['load_avg_1min_end']:.1f} "
+            f"at the end): simulation {s['simulation_s']:.0f} s, Floquet {s['floquet_s']:.0f} s, "
+            f"analytic limits and margins {s['analytic_s']:.0f} s; the LMI column, in the "
+            f"second process, was done {'before' if s['lmi_wait_s'] < 1 else 'after'} the "
+            "simulation")
