@@ -109,3 +109,21 @@ def test_design_table_recomputed():
                      "bandwidth_ratio": r.bandwidth_rad_s / w0,
                      "achieved_norm": r.achieved_norm, "norm_kind": r.norm_kind}
             assert _docs.design_row_cells(s) == _docs.design_row_cells(fresh)
+
+
+def test_design_constants_recomputed_and_closed_forms():
+    """The PD loop's bandwidth point and α3: recomputed, and against their closed forms."""
+    mod = _experiment("design_constants")
+    stored = load_results_file(ROOT / "docs" / "data" / "design_constants.json")
+    fresh = mod.compute()
+    assert fresh.keys() == stored.keys()
+    for k in ("omega_b_ratio", "peak", "alpha_b", "omega_b_ratio_first_definition",
+              "pd_excess"):
+        assert math.isclose(stored[k], fresh[k], rel_tol=1e-9), k
+    r2 = math.sqrt(2)
+    assert math.isclose(stored["omega_b_ratio"], math.sqrt(2 + 1.5 * r2), rel_tol=1e-7)
+    assert math.isclose(stored["peak"], 2 / math.sqrt(3), rel_tol=1e-7)
+    assert math.isclose(stored["alpha_b"], math.sqrt(2 / 3), rel_tol=1e-7)
+    assert math.isclose(stored["omega_b_ratio_first_definition"], math.sqrt(3 + math.sqrt(10)),
+                        rel_tol=1e-7)
+    assert math.isclose(stored["alpha3"]["1"], math.sqrt(2 + r2), rel_tol=1e-7)

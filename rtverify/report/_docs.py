@@ -678,6 +678,7 @@ NOT_A_RESULT = (
     (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
     (r"(?<=[A-Z][a-z]) (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
+    (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
     (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
      r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
      r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
@@ -808,3 +809,125 @@ def _stability_table_timing(res: dict) -> str:
             f"analytic limits and margins {s['analytic_s']:.0f} s; the LMI column, in the "
             f"second process, was done {'before' if s['lmi_wait_s'] < 1 else 'after'} the "
             "simulation")
+
+
+# ------------------------------------------------------------------------------ the audit
+_AUDIT = "docs/data/audit.json"
+
+
+@fragment("audit-table", _AUDIT)
+def _audit_table(res: dict) -> str:
+    s, mi = res["margins"]["summary"], res["misuse"]
+    rows = [("controllers audited", s["n_controllers"]),
+            ("false certificates", s["false_certificates"]),
+            ("certified, finite margin", s["certified_finite"]),
+            ("certified, infinite margin", s["certified_infinite"]),
+            ("refused (`not_certified`)", s["refused_not_certified"]),
+            ("`unstable_nominal` (design loop not Hurwitz, all true)", s["unstable_nominal"]),
+            ("float margins checked", s["float_samples"]),
+            ("float margins above the truth (> 10⁻⁶ relative)", s["float_over"]),
+            ("float margins infinite where the truth is finite", s["float_inf_missed"]),
+            ("bad-input cases (CLI / API / TOML)", mi["n_cases"]),
+            ("bad-input cases handled as required", mi["as_required"])]
+    return ("\n| audit (experiments/audit.py) | count |\n|---|---|\n"
+            + "".join(f"| {k} | {v} |\n" for k, v in rows))
+
+
+@fragment("audit-misuse-kinds", _AUDIT)
+def _audit_misuse_kinds(res: dict) -> str:
+    k = res["misuse"]["by_kind"]
+    return f"{k['cli']} CLI, {k['api']} API and {k['toml']} TOML cases"
+
+
+@fragment("audit-float-over", _AUDIT)
+def _audit_float_over(res: dict) -> str:
+    return f"{res['margins']['summary']['float_over_rel_max']:.1e}"
+
+
+@fragment("audit-command", _AUDIT)
+def _audit_command(res: dict) -> str:
+    s = res["margins"]["summary"]
+    return (f"`python experiments/audit.py --n {s['n_controllers']} --seed {s['seed']} "
+            f"--jobs {s['jobs']}`")
+
+
+# --------------------------------------------------------------- the literal δ (README item 1)
+@fragment("delta-literal-tau", _DELTA)
+def _delta_literal_tau(res: dict) -> str:
+    return f"{1e3 * _reading(res, 'literal 10³ rad/s')['tau_max_at_400_s']:.2f} ms"
+
+
+@fragment("delta-literal-sim", "docs/data/delta_evidence.json")
+def _delta_literal_sim(res: dict) -> str:
+    r = next(r for r in res["rows"] if r["omega0_rad_s"] == 400 and r["delta_rad_s"] == 1e3)
+    return (("contact lost" if r["contact_lost"] else "contact kept")
+            + f", {r['rms_force_N']:.0f} N RMS")
+
+
+@fragment("delta-large-same-limits", _DELTA)
+def _delta_large_same_limits(res: dict) -> str:
+    ref = _reading(res, "10³·ω0")
+    keys = ("omega0_max_analytic_rad_s", "omega0_max_floquet_rad_s")
+    big = [r for r in res["rows"] if r["delta_rad_s"] != "" and isinstance(r["delta_rad_s"], float)
+           and r["delta_rad_s"] >= 1e5]
+    dev = max(abs(r[k] / ref[k] - 1) for r in big for k in keys)
+    return f"any δ ≥ 10⁵ rad/s gives the same limits within {100 * dev:.1f} %"
+
+
+# -------------------------------------------------------------- design constants and ρ*
+_DCONST = "docs/data/design_constants.json"
+
+
+@fragment("design-bandwidth-readme", _DCONST)
+def _design_bandwidth_readme(res: dict) -> str:
+    return (f"ω_b/ω0 = {res['omega_b_ratio']:.4f} = √(2 + (3/2)√2), α_b = √(2/3), "
+            f"α3 = √(2 + √2) = {res['alpha3']['1']:.3f}")
+
+
+@fragment("design-bandwidth-md", _DCONST)
+def _design_bandwidth_md(res: dict) -> str:
+    return (f"\n- Second definition, |T(jω_b)| = max|T|/√2 for T = (2ω0 s + ω0²)/(s + ω0)², "
+            f"computed numerically:\n  ω_b/ω0 = {res['omega_b_ratio']:.7f} = √(2 + (3/2)√2) "
+            f"(the paper's garbled \"√(2 + 3/2)√2\"), peak |T| = {res['peak']:.5f} = 2/√3 at\n"
+            f"  ω0/√2, α_b = {res['alpha_b']:.5f} = √(2/3). First definition (α_b = 1/√2 "
+            f"absolute): ω_b/ω0 = {res['omega_b_ratio_first_definition']:.4f} = √(3 + √10).\n"
+            f"- α3 = α_b (1 + (ω_b/ω0)²)^(m3/2): **α3 = {res['alpha3']['1']:.5f} = √(2 + √2) "
+            f"for m3 = 1** (the paper's \"≈ 2\"),\n  {res['alpha3']['2']:.4f} for m3 = 2.\n")
+
+
+@fragment("pd-excess", _DCONST)
+def _pd_excess(res: dict) -> str:
+    return f"2/α3 = {res['pd_excess']:.3f}"
+
+
+def _design_row(res: dict, kind: str) -> dict:
+    return next(r for r in res["rows"] if r["kind"] == kind)
+
+
+@fragment("design-bandwidths", "docs/data/design_table.json")
+def _design_bandwidths(res: dict) -> str:
+    b = {k: _design_row(res, k)["bandwidth_ratio"] for k in ("pd", "hinf", "h2")}
+    return (f"**{b['pd']:.4f} (PD, δ = 10³ ω0), {b['hinf']:.4f} (H∞), {b['h2']:.4f} (H2, "
+            "γ = 10³)**")
+
+
+@fragment("pd-norm-at-rho-star", "docs/data/design_table.json")
+def _pd_norm(res: dict) -> str:
+    return f"{_design_row(res, 'pd')['achieved_norm']:.3f}"
+
+
+@fragment("design-dimensions", "docs/data/design_table.json")
+def _design_dimensions(res: dict) -> str:
+    return " / ".join(str(_design_row(res, k)["dimension"]) for k in ("pd", "hinf", "h2"))
+
+
+def _rho_star(res: dict) -> float:
+    rhos = {round(r["rho"], 6) for r in res["rows"] if r["kind"] == "hinf"}
+    if len(rhos) != 1:
+        raise ValueError(f"ρ* differs between the ω0 of the design table: {sorted(rhos)}")
+    return rhos.pop()
+
+
+@fragment("rho-star", "docs/data/design_table.json")
+def _rho_star_fragment(res: dict) -> str:
+    return f"ρ* = {_rho_star(res):.6f}"

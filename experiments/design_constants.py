@@ -1,0 +1,51 @@
+"""Constants of the paper's weights (§4): the PD loop's bandwidth point and α3.
+
+T = (2ω0 s + ω0²)/(s + ω0)² is the ideal PD loop (10); its bandwidth by the paper's second
+definition, |T(jω_b)| = max|T|/√2, is computed numerically (``rtverify.design.pd_bandwidth``),
+and α3 = α_b (1 + (ω_b/ω0)²)^(m3/2) (``alpha3_for``). The closed forms they are compared with
+in the tests: ω_b/ω0 = √(2 + (3/2)√2), max|T| = 2/√3, α_b = √(2/3), α3 = √(2 + √2) (m3 = 1).
+
+Usage: python experiments/design_constants.py [--data docs/data/design_constants.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+
+def compute() -> dict:
+    """The constants (dimensionless): ``omega_b_ratio``, ``peak``, ``alpha_b``,
+    ``omega_b_ratio_first_definition`` (|T(jω_b)| = 1/√2), ``alpha3`` per m3, and ``pd_excess`` = 2/α3 for m3 = 1 (|T| ω/ω0 → 2 against |W3⁻¹| ω/ω0 → α3)."""
+    import math
+
+    from rtverify.design import bandwidth, pd_bandwidth, pd_closed_loop
+    from rtverify.design._weights import alpha3_for
+
+    r = pd_bandwidth(1.0)
+    # the first definition: |T(jω_b)| = 1/√2 absolute
+    r1 = bandwidth(pd_closed_loop(1.0), level=(1 / math.sqrt(2)) / r.peak)
+    a3 = {str(m): alpha3_for(m) for m in (1, 2)}
+    return {"omega_b_ratio": r.omega_b_rad_s, "peak": r.peak, "alpha_b": r.alpha_b,
+            "omega_b_ratio_first_definition": r1.omega_b_rad_s,
+            "alpha3": a3, "pd_excess": 2.0 / a3["1"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", default=None, metavar="FILE", help="write the results file")
+    args = ap.parse_args(argv)
+    res = compute()
+    print(json.dumps(res, indent=1))
+    if args.data:
+        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        from rtverify.report._docs import write_results_file
+        write_results_file(args.data, res, script="experiments/design_constants.py --data "
+                           "docs/data/design_constants.json", modules=None)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
