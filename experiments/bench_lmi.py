@@ -16,7 +16,9 @@ test (``lmi.riccati``) is printed as the reference.
 
 Peers (dkpy, slycot) are in the ``bench`` extra.  Run: ``python experiments/bench_lmi.py``
 (ε = w2 = 1e-2) and ``python experiments/bench_lmi.py --eps 1e-4 --w2 1e-4`` (the design
-defaults).
+defaults); with ``--data docs/data/bench_lmi.json`` each run is recorded (under its ε, w2, with
+the package versions, the load average and the CPU time) in the results file of the
+benchmark tables of README.md and docs/lmi.md.
 References: Gahinet & Apkarian (1994); Scherer, Gahinet & Chilali (1997); Doyle, Glover,
 Khargonekar & Francis (1989).
 """
@@ -26,6 +28,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import resource
 import statistics
 import sys
 import time
@@ -184,6 +188,28 @@ def print_rows(rows):
               f"{str(r['stable']):>6s} {r['order']:5d}  {r['status']}")
 
 
+def _record(args, summary, load0):
+    """Add this run to the results file ``args.data`` under ``eps=…,w2=…``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from rtverify.report._docs import load_results_file, write_results_file
+
+    def ver(name):
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    runs = load_results_file(args.data) if os.path.exists(args.data) else {}
+    runs[f"eps={args.eps:g},w2={args.w2:g}"] = dict(
+        summary, repeats=args.repeats, cores=os.cpu_count(), load_avg_1min_start=load0,
+        load_avg_1min_end=os.getloadavg()[0], cpu_s=r.ru_utime + r.ru_stime,
+        versions={k: ver(k) for k in ("dkpy", "control", "slycot", "cvxpy", "clarabel")})
+    write_results_file(args.data, runs, script="experiments/bench_lmi.py --repeats 7 --data "
+                       "docs/data/bench_lmi.json (and with --eps 1e-4 --w2 1e-4)", modules=None)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--omega0", type=float, default=400.0)
@@ -192,6 +218,8 @@ def main(argv=None):
     ap.add_argument("--w2", type=float, default=1e-2, help="|W2| * omega0^2")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--data", default=None, metavar="FILE",
+                    help="record this run in the results file (JSON)")
     args = ap.parse_args(argv)
     for name in ("omega0", "rho", "eps", "w2"):
         if not getattr(args, name) > 0:
@@ -199,6 +227,7 @@ def main(argv=None):
     if args.repeats < 1:
         ap.error("--repeats must be >= 1")
     warnings.simplefilter("ignore")
+    load0 = os.getloadavg()[0]
 
     gp = paper_plant(args.omega0, args.rho, eps=args.eps, w2=args.w2)
     P = gp.P
@@ -231,6 +260,8 @@ def main(argv=None):
                       "final_status": bis.status,
                       "riccati_tests": n_ric, "riccati_wall_s": t_ric},
     }
+    if args.data:
+        _record(args, summary, load0)
     if args.json:
         print(json.dumps(summary, default=float))
         return 0

@@ -931,3 +931,179 @@ def _rho_star(res: dict) -> float:
 @fragment("rho-star", "docs/data/design_table.json")
 def _rho_star_fragment(res: dict) -> str:
     return f"ρ* = {_rho_star(res):.6f}"
+
+
+# ------------------------------------------------------------------------ simulator speed
+@fragment("bench-simulate", "docs/data/bench_simulate.json")
+def _bench_simulate(res: dict) -> str:
+    d = res["rms_rel_diff"]
+    rows = [(f"study grid: PD, {res['n_omega0']} ω0 (50–1000 rad/s) × {res['n_tau_m']} τ_m "
+             f"(1/800…1/200 s), {res['n_runs']} runs × 2 s",
+             f"{res['grid_wall_s']:.2f} s ({res['grid_cpu_s']:.2f} s CPU)"),
+            ("time per run (batched)", f"{1e3 * res['per_run_s']:.1f} ms"),
+            ("one run with `solve_ivp` (LSODA, Python RHS, rtol 10⁻⁸), PD ω0 = 400, "
+             "τ_m = 1/400", f"{res['reference_wall_s']:.0f} s ({_sci(res['reference_nfev'])} "
+             "RHS calls)"),
+            ("speed-up per run", f"≈ {_sig2(res['speed_up'])}×"),
+            ("RMS agreement batched vs LSODA (position, force, Euclidean)",
+             ", ".join(_sci(d[k]) for k in ("rms_position_m", "rms_force_N",
+                                            "rms_position_euclid_m")) + " relative"),
+            ("peak memory of the grid run", f"{res['peak_rss_mib']:.0f} MiB RSS (numba/LLVM "
+             "included)")]
+    return ("\n| quantity | value |\n|---|---|\n" + "".join(f"| {a} | {b} |\n" for a, b in rows)
+            + f"\n(load average {res['load_avg_1min_start']:.1f} at the start and "
+            f"{res['load_avg_1min_end']:.1f} at the end, {res['cores']} cores)\n")
+
+
+def _sig2(x: float) -> str:
+    """Two significant digits, thousands separated by a space (20 000)."""
+    e = int(math.floor(math.log10(abs(x))))
+    v = round(x, -(e - 1))
+    return f"{v:,.0f}".replace(",", " ") if e >= 1 else f"{v:.2g}"
+
+
+# ------------------------------------------------------------------------- LMI benchmark
+_BLMI = "docs/data/bench_lmi.json"
+_LMI_RUNS = ("eps=0.01,w2=0.01", "eps=0.0001,w2=0.0001")
+_LMI_METHODS = (("lmi (this library), cold", "`lmi`, cold (construction included)"),
+                ("lmi (this library), warm", "`lmi`, warm (`HinfWorkspace` reused)"),
+                ("python-control hinfsyn (slycot)", "python-control `hinfsyn` (slycot `sb10ad`)"),
+                ("dkpy HinfSynLmi (defaults)", "dkpy `HinfSynLmi`, defaults"),
+                ("dkpy HinfSynLmi (strictness 1e-6)", "dkpy `HinfSynLmi`, strictness 1e−6"),
+                ("dkpy HinfSynLmi (strictness 1e-4)", "dkpy `HinfSynLmi`, strictness 1e−4"),
+                ("slycot sb10fd at our γ", "slycot `sb10fd` at our γ"))
+
+
+def _ms(t: float) -> str:
+    return f"{1e3 * t:.0f} ms" if t >= 1e-3 else f"{1e3 * t:.1f} ms"
+
+
+def _lmi_row(rows, method):
+    return next((r for r in rows if r["method"] == method), None)
+
+
+def _lmi_status(r) -> str:
+    """'certified (balanced)' from 'certified (balanced route)'."""
+    return r["status"].replace(" route)", ")")
+
+
+def _lmi_cells(r) -> list[str]:
+    """time, γ, verified of one method (paper-plant table of docs/lmi.md)."""
+    if r is None:
+        return ["", "not run", ""]
+    if "error" in r:
+        return [_ms(r["time_s"]) if "time_s" in r else "",
+                "no controller (status not optimal)" if "status" in r["error"] else r["error"],
+                ""]
+    g = f"{r['gamma']:.6f}" + (" (claimed)" if r["status"] == "reported" and
+                                 r["method"].startswith("python-control") else "")
+    if not r["stable"]:
+        v = "**unstable**"
+    else:
+        v = f"{r['verified_norm']:.6f}"
+        if r["status"].startswith(("certified", "verified")):
+            v += f", {_lmi_status(r)}"
+        elif r["verified_norm"] > r["gamma"] * (1 + 1e-9) and "sb10fd" in r["method"]:
+            v += " (> γ)"
+    return [_ms(r["time_s"]), g, v]
+
+
+@fragment("bench-lmi-paper", _BLMI)
+def _bench_lmi_paper(res: dict) -> str:
+    a, b = (res[k] for k in _LMI_RUNS)
+    lines = [f"| method | ε = w2 = 1e−2 (γ* = {a['gamma_opt_riccati']:.6f}): time | γ | verified "
+             f"| ε = w2 = 1e−4 (γ* = {b['gamma_opt_riccati']:.6f}): time | γ | verified |",
+             "|---|---|---|---|---|---|---|"]
+    for m, label in _LMI_METHODS:
+        cells = _lmi_cells(_lmi_row(a["rows"], m)) + _lmi_cells(_lmi_row(b["rows"], m))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-textbook", _BLMI)
+def _bench_lmi_textbook(res: dict) -> str:
+    t = res[_LMI_RUNS[0]]["textbook"]
+    lines = [f"The textbook plant (python-control's `mixsyn` example shape), Riccati γ* = "
+             f"{t['gamma_opt_riccati']:.6f}:", "", "| method | time/solve | γ | verified |",
+             "|---|---|---|---|"]
+    for m, label in _LMI_METHODS:
+        r = _lmi_row(t["rows"], m)
+        lines.append(f"| {label} | " + " | ".join(_lmi_cells(r)) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-bisection", _BLMI)
+def _bench_lmi_bisection(res: dict) -> str:
+    parts = []
+    for k, name in zip(_LMI_RUNS, ("ε = w2 = 1e−2", "ε = w2 = 1e−4")):
+        b = res[k]["bisection"]
+        parts.append(f"{name}: ρ_max = {b['rho_max_lmi']:.6f}, Riccati "
+                     f"{b['rho_max_riccati']:.6f} ({100 * b['relative_difference']:+.3f} %), "
+                     f"{b['solves']} solves in {b['wall_s']:.2f} s = {_ms(b['per_solve_s'])} "
+                     f"per solve including construction, final controller {b['final_status']}")
+    return "Bisection on ρ at γ = 1 (elimination LMIs, compiled once): " + "; ".join(parts)
+
+
+def _lmi_load(res: dict) -> str:
+    lo = min(res[k]["load_avg_1min_start"] for k in _LMI_RUNS)
+    hi = max(max(res[k]["load_avg_1min_start"], res[k]["load_avg_1min_end"]) for k in _LMI_RUNS)
+    return f"load average {lo:.1f}–{hi:.1f}"
+
+
+@fragment("bench-lmi-setup", _BLMI)
+def _bench_lmi_setup(res: dict) -> str:
+    a = res[_LMI_RUNS[0]]
+    v = a["versions"]
+    return (f"One run of `python experiments/bench_lmi.py --repeats {a['repeats']}` and one with "
+            f"`--eps 1e-4 --w2 1e-4` (the design defaults), dkpy {v['dkpy']} and python-control "
+            f"{v['control']} / slycot {v['slycot']} in the same process, on {a['cores']} cores "
+            f"({_lmi_load(res)}; CPU time of the two runs {a['cpu_s']:.0f} s and "
+            f"{res[_LMI_RUNS[1]]['cpu_s']:.0f} s). Times are medians of {a['repeats']} repeats")
+
+
+@fragment("bench-lmi-readme", _BLMI)
+def _bench_lmi_readme(res: dict) -> str:
+    a, b = (res[k] for k in _LMI_RUNS)
+
+    def v(r):
+        if r is None or "error" in r:
+            return "no controller"
+        return f"{r['verified_norm']:.4g}" if r["stable"] else "unstable"
+
+    lines = [f"Benchmark (`python experiments/bench_lmi.py`, paper plant at ω0 = "
+             f"{a['plant']['omega0_rad_s']:.0f} rad/s, ρ = {a['plant']['rho']:g}; ε = w2 = 10⁻² "
+             f"(Riccati γ* = {a['gamma_opt_riccati']:.6f}) and the design defaults 10⁻⁴ (γ* = "
+             f"{b['gamma_opt_riccati']:.6f}); medians of {a['repeats']} on {a['cores']} cores, "
+             f"{_lmi_load(res)}; details in docs/lmi.md):", "",
+             "| method | time per solve (10⁻² / 10⁻⁴) | verified closed-loop γ (10⁻² / 10⁻⁴) |",
+             "|---|---:|---|"]
+    for m, label in (_LMI_METHODS[0], _LMI_METHODS[1]):
+        ra, rb = _lmi_row(a["rows"], m), _lmi_row(b["rows"], m)
+        cert = ", certified" if all(r["status"].startswith("certified") for r in (ra, rb)) else ""
+        lines.append(f"| {label} | {_ms(ra['time_s'])[:-3]} / {_ms(rb['time_s'])} | "
+                     f"{v(ra)} / {v(rb)}{cert} |")
+    ba, bb = a["bisection"], b["bisection"]
+    fin = ("final controller certified" if ba["final_status"] == bb["final_status"] == "certified"
+           else f"final controller {ba['final_status']} / {bb['final_status']}")
+    lines.append(f"| `lmi`, one solve inside the ρ bisection | {_ms(ba['per_solve_s'])[:-3]} / "
+                 f"{_ms(bb['per_solve_s'])} | {fin} |")
+    for m, label in (_LMI_METHODS[2], _LMI_METHODS[3], _LMI_METHODS[5]):
+        ra, rb = _lmi_row(a["rows"], m), _lmi_row(b["rows"], m)
+        ta = _ms(ra["time_s"])[:-3] if ra and "time_s" in ra else "—"
+        tb = _ms(rb["time_s"]) if rb and "time_s" in rb else "—"
+        lines.append(f"| {label} | {ta} / {tb} | {v(ra)} / {v(rb)} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-per-solve", _BLMI)
+def _bench_lmi_per_solve(res: dict) -> str:
+    t = sorted(res[k]["bisection"]["per_solve_s"] for k in _LMI_RUNS)
+    return f"{_ms(t[0])[:-3]}–{_ms(t[1])}"
+
+
+@fragment("bench-lmi-dkpy-factor", _BLMI)
+def _bench_lmi_dkpy_factor(res: dict) -> str:
+    f = [r["verified_norm"] / res[k]["gamma_opt_riccati"] for k in _LMI_RUNS
+         for r in res[k]["rows"] if r["method"].startswith("dkpy") and "error" not in r
+         and r["stable"]]
+    return f"{min(f):.1f}–{max(f):.1f}×" if f else "never stable"
