@@ -30,7 +30,38 @@ def compute() -> dict:
     a3 = {str(m): alpha3_for(m) for m in (1, 2)}
     return {"omega_b_ratio": r.omega_b_rad_s, "peak": r.peak, "alpha_b": r.alpha_b,
             "omega_b_ratio_first_definition": r1.omega_b_rad_s,
-            "alpha3": a3, "pd_excess": 2.0 / a3["1"]}
+            "alpha3": a3, "pd_excess": 2.0 / a3["1"], "h2": h2_comparison()}
+
+
+def h2_comparison() -> dict:
+    """The paper's H2 controller (central H∞ at γ = 10³) against genuine H2 syntheses, at
+    ω0 = 1 (the designs scale exactly): the largest relative difference of K(jω) over
+    0.1–100 ω0 from the genuine H2 controller of the strictly proper part (D11 := 0), at
+    γ = 10³ and 10²; the range of the difference of the genuine H2 design with W1 − W1(∞);
+    that design's own cost, the γ = 10³ controller's cost of the same problem, and its
+    bandwidth; the Hankel singular values and poles of the γ = 10³ controller."""
+    import numpy as np
+
+    from rtverify.design import design_h2
+    from rtverify.design._reduce import hankel_singular_values
+    from rtverify.design._verify import freqresp_siso
+
+    a = design_h2(1.0)
+    a2 = design_h2(1.0, gamma=1e2)
+    b = design_h2(1.0, method="h2_d11_dropped")
+    c = design_h2(1.0, method="h2_w1_strictly_proper")
+    w = np.geomspace(0.1, 100.0, 241)
+    ka, ka2, kb, kc = (freqresp_siso(x.controller, w) for x in (a, a2, b, c))
+    dc = np.abs(kc / kb - 1)
+    poles = np.sort(np.linalg.eigvals(np.asarray(a.controller.A, float)).real)
+    return {"gamma_1e3_vs_d11_dropped": float(np.max(np.abs(ka / kb - 1))),
+            "gamma_1e2_vs_d11_dropped": float(np.max(np.abs(ka2 / kb - 1))),
+            "w1_strictly_proper_vs_d11_dropped": [float(dc.min()), float(dc.max())],
+            "w1_strictly_proper_cost": float(c.achieved_norm),
+            "gamma_1e3_cost_w1_strictly_proper": float(a.details["h2_w1_strictly_proper"]),
+            "w1_strictly_proper_bandwidth_ratio": float(c.bandwidth_rad_s),
+            "hankel_singular_values": [float(x) for x in hankel_singular_values(a.controller)],
+            "poles_real": [float(x) for x in poles]}
 
 
 def main(argv=None) -> int:

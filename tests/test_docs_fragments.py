@@ -127,3 +127,11 @@ def test_design_constants_recomputed_and_closed_forms():
     assert math.isclose(stored["omega_b_ratio_first_definition"], math.sqrt(3 + math.sqrt(10)),
                         rel_tol=1e-7)
     assert math.isclose(stored["alpha3"]["1"], math.sqrt(2 + r2), rel_tol=1e-7)
+    # the H2 comparison: the printed precision is at most 3 digits; γ = 10³ is closer to the
+    # genuine H2 controller than γ = 10², and the strictly proper W1 is another problem
+    sh, fh = stored["h2"], fresh["h2"]
+    for k, v in sh.items():
+        assert fh[k] == pytest.approx(v, rel=1e-3, abs=1e-9), k
+    assert sh["gamma_1e3_vs_d11_dropped"] < sh["gamma_1e2_vs_d11_dropped"] < 0.01
+    assert sh["w1_strictly_proper_vs_d11_dropped"][1] > 0.01
+    assert sh["w1_strictly_proper_cost"] <= sh["gamma_1e3_cost_w1_strictly_proper"]

@@ -1107,3 +1107,67 @@ def _bench_lmi_dkpy_factor(res: dict) -> str:
          for r in res[k]["rows"] if r["method"].startswith("dkpy") and "error" not in r
          and r["stable"]]
     return f"{min(f):.1f}–{max(f):.1f}×" if f else "never stable"
+
+
+@fragment("lmi-below-analytic", _STAB)
+def _lmi_below_analytic(res: dict) -> str:
+    """The LMI limit's gap below the analytic one: its range over the rows, and the rows
+    where the bisection stops at its lower end (gap ≥ 4.9 %, the 0.95 ω_an start)."""
+    gap = {(r["controller"], r["tau_m_s"]): 100 * (1 - r["omega0_max_lmi_rad_s"]
+                                                 / r["omega0_max_analytic_rad_s"])
+           for r in res["rows"]}
+    low = {k: g for k, g in gap.items() if g >= 4.9}
+    rest = [g for k, g in gap.items() if k not in low]
+    text = f"The LMI limit is {min(rest):.2f}–{max(rest):.1f} % below the analytic limit"
+    if low:
+        kinds = sorted({k for k, _ in low})
+        taus = " and ".join(_frac(t) for _, t in sorted(low, key=lambda k: k[1]))
+        text += (f", except {', '.join(_LABEL[k] for k in kinds)} at τ_m = {taus} s "
+                 f"({max(low.values()):.1f} %")
+    return text
+
+
+@fragment("floquet-above-analytic", _STAB)
+def _floquet_above_analytic(res: dict) -> str:
+    d = [100 * (r["omega0_max_floquet_rad_s"] / r["omega0_max_analytic_rad_s"] - 1)
+         for r in res["rows"]]
+    return f"+{min(d):.0f} to +{max(d):.0f} %"
+
+
+@fragment("h2-hsv-poles", _DCONST)
+def _h2_hsv_poles(res: dict) -> str:
+    h = res["h2"]
+    hsv = ", ".join(f"{x:.2g}" if x < 0.1 else f"{x:.2f}" for x in h["hankel_singular_values"])
+    p = h["poles_real"]
+    return (f"Hankel singular values {hsv} after\n  balancing) → **dimension 8**. Poles: −ω1 "
+            f"(double, {_sci(-p[-1])} ω0), ≈ −{-p[1]:.2f} ω0, {_sci(p[0]).replace('-', '−')} ω0")
+
+
+@fragment("h2-vs-genuine", _DCONST)
+def _h2_vs_genuine(res: dict) -> str:
+    h = res["h2"]
+    return (f"At γ = 10³ the two\nagree to {_sci(h['gamma_1e3_vs_d11_dropped'])} over "
+            f"0.1–100 ω0 ({_sci(h['gamma_1e2_vs_d11_dropped'])} at γ = 10²)")
+
+
+@fragment("h2-w1-strictly-proper", _DCONST)
+def _h2_w1sp(res: dict) -> str:
+    h = res["h2"]
+    lo, hi = h["w1_strictly_proper_vs_d11_dropped"]
+    return (f"its controller differs by {100 * lo:.0f}–{100 * hi:.0f} % in\n0.1–100 ω0, its own "
+            f"cost is {h['w1_strictly_proper_cost']:.5f} (vs "
+            f"{h['gamma_1e3_cost_w1_strictly_proper']:.5f} for the γ = 10³ controller), "
+            f"bandwidth {h['w1_strictly_proper_bandwidth_ratio']:.3f} ω0")
+
+
+@fragment("h2-vs-genuine-readme", _DCONST)
+def _h2_vs_genuine_readme(res: dict) -> str:
+    h = res["h2"]
+    lo, hi = h["w1_strictly_proper_vs_d11_dropped"]
+    return (f"to {_sci(h['gamma_1e3_vs_d11_dropped'])}; an H2 design with a strictly proper W1 "
+            f"is a different problem ({100 * lo:.0f}–{100 * hi:.0f} %\n   different controller)")
+
+
+@fragment("h2-cost", "docs/data/design_table.json")
+def _h2_cost(res: dict) -> str:
+    return f"{_design_row(res, 'h2')['achieved_norm']:.5f}"
