@@ -1171,3 +1171,93 @@ def _h2_vs_genuine_readme(res: dict) -> str:
 @fragment("h2-cost", "docs/data/design_table.json")
 def _h2_cost(res: dict) -> str:
     return f"{_design_row(res, 'h2')['achieved_norm']:.5f}"
+
+
+# --------------------------------------------------------------- the LMI library's audit
+_LMI_AUDIT = "experiments/audit_lmi.json"
+
+
+def _e(x: float) -> str:
+    """1.3e−8 style (the docs' notation for tolerances and tightness)."""
+    m = f"{x:.1e}".replace("e-0", "e−").replace("e+0", "e").replace("e-", "e−")
+    return "1" + m[3:] if m.startswith("1.0e") else m
+
+
+@fragment("lmi-audit-family", _LMI_AUDIT)
+def _lmi_audit_family(res: dict) -> str:
+    return (f"The family has {res['systems']} seeded systems (seed {res['seed']}), "
+            f"{res['per_class']} in each of {len(res['by_class'])} classes")
+
+
+@fragment("lmi-audit-unstable-count", _LMI_AUDIT)
+def _lmi_audit_unstable_count(res: dict) -> str:
+    return f"{res['unstable']['systems']} further systems are unstable"
+
+
+@fragment("lmi-audit-rtol", _LMI_AUDIT)
+def _lmi_audit_rtol(res: dict) -> str:
+    return f"`rtol` = {_e(res['rtol'])}"
+
+
+def _statuses(st: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in st.items())
+
+
+@fragment("lmi-audit-table", _LMI_AUDIT)
+def _lmi_audit_table(res: dict) -> str:
+    h, g = res["hinf"], res["h2"]
+    q = ("0.5", "0.9", "0.99", "1.0")
+
+    def tight(x):
+        return " / ".join(_e(x["tightness_quantiles"][k]) for k in q)
+    nh, ng = h["status"].get("certified", 0), g["status"].get("certified", 0)
+    rows = [("statuses", _statuses(h["status"]), _statuses(g["status"])),
+            ("false certificates", h["false_certificates"], g["false_certificates"]),
+            ("uncertified results with a value", h["uncertified_with_value"],
+             g["uncertified_with_value"]),
+            ("certified but `verify(exact=True)` fails", h["exact_recheck_failed"],
+             g["exact_recheck_failed"]),
+            ("`rel_gap` understates the tightness", h["rel_gap_understated"],
+             g["rel_gap_understated"]),
+            ("tightness, median / 90 % / 99 % / max", tight(h), tight(g)),
+            (f"certified within 10·rtol = {_e(10 * res['rtol'])}",
+             f"{h['within_10_rtol']} of {nh}", f"{g['within_10_rtol']} of {ng}"),
+            ("certified within 1e−3", f"{h['within_1e-3']} of {nh}",
+             f"{g['within_1e-3']} of {ng}")]
+    lines = ["| | H∞ (`hinf_norm`, LMI) | H2 (`h2_norm`, LMI) |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    lines += ["", "Certified / not certified / solver failed (or infeasible), by class:", "",
+              "| class | H∞ | H2 |", "|---|---|---|"]
+
+    def by(x, c):
+        s = x["status_by_class"].get(c, {})
+        return (f"{s.get('certified', 0)} / {s.get('not_certified', 0)} / "
+                f"{s.get('solver_failed', 0) + s.get('infeasible', 0)}")
+    lines += [f"| {c} | {by(h, c)} | {by(g, c)} |" for c in sorted(res["by_class"])]
+    m = res["ham"]
+    u = res["unstable"]
+    lines += ["", f"Hamiltonian routine: status `computed` for "
+              f"{m['status'].get('computed', 0)} of {res['systems']}; below the rigorous lower "
+              f"bound (by more than 1e−9): **{m['below_rigorous_lower_bound']}**; |value/lower − 1| "
+              f"median {_e(m['rel_error_quantiles']['0.5'])}, 99 % "
+              f"{_e(m['rel_error_quantiles']['0.99'])}, max {_e(m['rel_error_quantiles']['1.0'])}.",
+              "", f"Unstable systems: {u['systems']} (all unstable by the enclosures: "
+              f"{u['truth_unstable']}); refused (`ValueError`) by the Hamiltonian routine "
+              f"{u['refused']['ham']}, by `hinf_norm` {u['refused']['hinf']}, by `h2_norm` "
+              f"{u['refused']['h2']}; a number returned: "
+              f"{sum(u['returned_a_number'].values())}.",
+              "", f"Truth: stability undecided for {res['truth_unknown']} systems, H∞ bracket "
+              f"missing for {res['hinf_bracket_missing']} (excluded from the H∞ counts). Wall "
+              f"time {res['wall_s'] / 60:.0f} min on 2 shared cores."]
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("lmi-audit-uncertified", _LMI_AUDIT)
+def _lmi_audit_uncertified(res: dict) -> str:
+    names = {"near_unstable": "near-unstable", "lightly_damped": "lightly damped",
+             "non_normal": "non-normal", "multi_scale": "multi-time-scale",
+             "random": "random", "feedthrough": "high-feedthrough"}
+    n = {c: s.get("not_certified", 0) + s.get("solver_failed", 0)
+         for c, s in res["hinf"]["status_by_class"].items()}
+    parts = [f"{names.get(c, c)} ({k})" for c, k in sorted(n.items(), key=lambda x: -x[1]) if k]
+    return ", ".join(parts[:-1]) + " and " + parts[-1] if len(parts) > 1 else "".join(parts)
