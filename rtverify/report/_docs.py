@@ -1261,3 +1261,15 @@ def _lmi_audit_uncertified(res: dict) -> str:
          for c, s in res["hinf"]["status_by_class"].items()}
     parts = [f"{names.get(c, c)} ({k})" for c, k in sorted(n.items(), key=lambda x: -x[1]) if k]
     return ", ".join(parts[:-1]) + " and " + parts[-1] if len(parts) > 1 else "".join(parts)
+
+
+@fragment("ideal-pd-limit-400", _DELTA)
+def _ideal_pd_limit_400(res: dict) -> str:
+    return f"{_reading(res, 'ideal (∞)')['omega0_max_analytic_rad_s']:.1f} rad/s"
+
+
+@fragment("delta-literal-sim-force", "docs/data/delta_evidence.json")
+def _delta_literal_sim_force(res: dict) -> str:
+    r = next(r for r in res["rows"] if r["omega0_rad_s"] == 400 and r["delta_rad_s"] == 1e3)
+    return (("loses contact" if r["contact_lost"] else "keeps contact")
+            + f", with an RMS force error of {r['rms_force_N']:.0f} N")
