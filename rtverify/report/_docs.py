@@ -942,9 +942,11 @@ def _bench_simulate(res: dict) -> str:
              f"{res['grid_wall_s']:.2f} s ({res['grid_cpu_s']:.2f} s CPU)"),
             ("time per run (batched)", f"{1e3 * res['per_run_s']:.1f} ms"),
             ("one run with `solve_ivp` (LSODA, Python RHS, rtol 10⁻⁸), PD ω0 = 400, "
-             "τ_m = 1/400", f"{res['reference_wall_s']:.0f} s ({_sci(res['reference_nfev'])} "
-             "RHS calls)"),
-            ("speed-up per run", f"≈ {_sig2(res['speed_up'])}×"),
+             "τ_m = 1/400", f"{res['reference_wall_s']:.0f} s ({res['reference_cpu_s']:.0f} s "
+             f"CPU; {_sci(res['reference_nfev'])} RHS calls)"),
+            ("speed-up per run", f"≈ {_sig2(res['speed_up'])}× in wall time, ≈ "
+             f"{_sig2(res['reference_cpu_s'] / (res['grid_cpu_s'] / res['n_runs']))}× in CPU "
+             "time"),
             ("RMS agreement batched vs LSODA (position, force, Euclidean)",
              ", ".join(_sci(d[k]) for k in ("rms_position_m", "rms_force_N",
                                             "rms_position_euclid_m")) + " relative"),
@@ -1273,3 +1275,8 @@ def _delta_literal_sim_force(res: dict) -> str:
     r = next(r for r in res["rows"] if r["omega0_rad_s"] == 400 and r["delta_rad_s"] == 1e3)
     return (("loses contact" if r["contact_lost"] else "keeps contact")
             + f", with an RMS force error of {r['rms_force_N']:.0f} N")
+
+
+@fragment("bench-simulate-speedup", "docs/data/bench_simulate.json")
+def _bench_simulate_speedup(res: dict) -> str:
+    return f"≈ {_sig2(res['speed_up'])}×"
