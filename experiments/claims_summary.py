@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
+import re
 import sys
 from pathlib import Path
 
@@ -39,7 +39,17 @@ def compute(out: Path) -> dict:
                                                / th.loc[10.0, "rms_position_m"] - 1),
                   "rms_force_change": float(th.loc[5.0, "rms_force_N"]
                                             / th.loc[10.0, "rms_force_N"] - 1)}
+    # PD ≈ H∞ better than H2: median RMS force ratios over the ω0 where all three work
+    # (stable and in contact), as the claims check counts them
+    o = sw[(sw["sweep"] == "omega0") & ((sw["tau_m_s"] - 1 / 400).abs() < 1e-12)
+           & (sw["status"] == "stable") & ~sw["contact_lost"].astype(bool)]
+    piv = o[o["variant"].isin(["pd", "hinf", "h2"])].pivot_table(
+        index="omega0_rad_s", columns="variant", values="rms_force_N").dropna()
+    ratios = ({"hinf_over_pd": float((piv["hinf"] / piv["pd"]).median()),
+               "h2_over_pd": float((piv["h2"] / piv["pd"]).median()), "n_omega0": len(piv)}
+              if len(piv) else None)
     return {"verdicts": dict(zip(claims["claim_id"], claims["verdict"])),
+            "force_ratios": ratios,
             "evidence": dict(zip(claims["claim_id"], claims["evidence"])),
             "at_400": at400, "theta2_hinf_400": theta2}
 
@@ -54,12 +64,12 @@ def main(argv=None) -> int:
         return 2
     res = compute(a.out)
     root = Path(__file__).resolve().parents[1]
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], text=True,
-                                capture_output=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = None
-    res["commit_of_the_run"] = commit
+    # the run's commit, as its report's provenance box records it
+    prov = a.out / "report" / "generated" / "provenance.tex"
+    m = re.search(r"git commit \\texttt\{([0-9a-f]+)\}(,? \\textbf\{with uncommitted changes\})?",
+                  prov.read_text()) if prov.is_file() else None
+    res["commit_of_the_run"] = m.group(1) if m else None
+    res["run_had_uncommitted_changes"] = bool(m and m.group(2))
     print(json.dumps({k: v for k, v in res.items() if k != "evidence"}, indent=1,
                      ensure_ascii=False, default=lambda x: None if isinstance(x, float)
                      and math.isnan(x) else x))

@@ -485,20 +485,7 @@ def _h2_400(res: dict) -> str:
             f"{_num(r['omega0_max_no_lagged_compensation_rad_s'])} rad/s")
 
 
-@fragment("certified-limits-400", _STAB)
-def _certified_400(res: dict) -> str:
-    return (f"{_num(_row(res, 'pd', 1 / 400)['omega0_max_analytic_rad_s'])} (PD, δ = 10³ ω0) "
-            f"and {_num(_row(res, 'hinf', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s (H∞)")
 
-
-@fragment("h2-analytic-400", _STAB)
-def _h2_analytic_400(res: dict) -> str:
-    return f"{_num(_row(res, 'h2', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s"
-
-
-@fragment("delta-literal-analytic", _DELTA)
-def _delta_literal_analytic(res: dict) -> str:
-    return f"{_num(_reading(res, 'literal 10³ rad/s')['omega0_max_analytic_rad_s'])} rad/s"
 
 
 # ----------------------------------------------------------------- ε and W2 sensitivity
@@ -1280,3 +1267,102 @@ def _delta_literal_sim_force(res: dict) -> str:
 @fragment("bench-simulate-speedup", "docs/data/bench_simulate.json")
 def _bench_simulate_speedup(res: dict) -> str:
     return f"≈ {_sig2(res['speed_up'])}×"
+
+
+# ---------------------------------------------------------------------- claims of the paper
+_CLAIMS = "docs/data/claims.json"
+
+
+def _verdict_of(verdict: str, part: str) -> str:
+    """'reproduced' / 'contradicted' for ``part`` ('force', 'position') of a magnitudes
+    verdict such as 'partly: force reproduced, position contradicted (…)'."""
+    if verdict == "reproduced" or verdict == "contradicted":
+        return verdict
+    m = re.search(part + r" (reproduced|contradicted)", verdict)
+    return m.group(1) if m else verdict
+
+
+def _head(verdict: str) -> str:
+    """The verdict's first word ('partly' of 'partly: …')."""
+    return verdict.split(":")[0]
+
+
+@fragment("claims-readme", _CLAIMS)
+def _claims_readme(res: dict) -> str:
+    v, a, t = res["verdicts"], res["at_400"], res["theta2_hinf_400"]
+    forces = ", ".join(f"{_LABEL[k]} {a[k]['rms_force_N']:.1f} N" for k in ("pd", "hinf", "h2"))
+    pos = a["hinf"]["rms_position_m"] * 1e6
+    text = (f"errors of several N at ω0 = 400 rad/s — {_verdict_of(v['magnitudes'], 'force')} "
+            f"({forces}); several µm — {_verdict_of(v['magnitudes'], 'position')} (≈ {pos:.0f} "
+            "µm, set by the fixed 140 rad/s trajectory loop, see below); PD ≈ H∞ better than H2 — "
+            f"{_head(v['ranking'])}; no stabilisation beyond 800 rad/s — {_head(v['limit800'])} "
+            f"(see 2.); errors growing monotonically with τ_m — {_head(v['monotone_tau'])}; "
+            f"dimensions 2/6/8 — {_head(v['dimensions'])}; no perceptible influence of ε and W2 "
+            f"— {_head(v['eps_w2'])}.")
+    if t:
+        text += (f" θ2 = 5 instead of 10 changes the RMS position error by "
+                 f"{100 * t['rms_position_change']:+.0f} % and the force error by "
+                 f"{100 * t['rms_force_change']:+.0f} % (H∞, ω0 = 400 rad/s)").replace("-", "−")
+        text += "."
+    return text
+
+
+@fragment("claims-study", _CLAIMS)
+def _claims_study(res: dict) -> str:
+    v, a, t, r = (res["verdicts"], res["at_400"], res["theta2_hinf_400"],
+                  res["force_ratios"])
+    forces = ", ".join(f"{_LABEL[k]} {a[k]['rms_force_N']:.1f} N" for k in ("hinf", "pd", "h2"))
+    lines = [f"- error magnitudes at ω0 = 400 ({forces}; position ≈ "
+             f"{a['hinf']['rms_position_m'] * 1e6:.0f} µm): {v['magnitudes']};",
+             "- PD ≈ H∞, both better than H2: " + v["ranking"]
+             + (f" (median RMS force H∞/PD = {r['hinf_over_pd']:.2f}, H2/PD = "
+                f"{r['h2_over_pd']:.2f} over the {r['n_omega0']} ω0 where all three are stable)"
+                if r else "") + ";",
+             f"- no controller stabilises beyond 800 rad/s at τ_m = 1/400 s: {v['limit800']};",
+             f"- monotone growth with τ_m: {v['monotone_tau']};",
+             f"- dimensions 2 / 6 / 8: {v['dimensions']};",
+             f"- ε and W2 without perceptible influence: {v['eps_w2']};"]
+    if t:
+        lines.append("- θ2 = 5 instead of 10 (H∞, ω0 = 400 rad/s): " + (
+            f"RMS position {100 * t['rms_position_change']:+.0f} %, RMS force "
+            f"{100 * t['rms_force_change']:+.0f} %").replace("-", "−") + " (informational).")
+    lines.append(f"\n(`docs/data/claims.json`, from the `rtverify reproduce` run of commit "
+                 f"{(res['commit_of_the_run'] or 'unknown')[:12]}"
+                 + (" with uncommitted changes" if res["run_had_uncommitted_changes"] else "")
+                 + ", `python experiments/claims_summary.py OUT --data docs/data/claims.json`)")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("position-error-400", _CLAIMS)
+def _position_error_400(res: dict) -> str:
+    return f"≈ {res['at_400']['hinf']['rms_position_m'] * 1e6:.0f} µm"
+
+
+# ------------------------------------------------------------------ reproduce timing
+@fragment("bench-reproduce", "docs/data/bench_reproduce.json")
+def _bench_reproduce(res: dict) -> str:
+    c = res["cold"]
+    st = c["stages_s"]
+
+    def g(k):
+        return st.get(k, st.get(f"  {k} (overlapped)", math.nan))
+    text = (f"cold cache, {c['rows']} rows / {c['scenarios']} unique scenarios of 2 s): "
+            f"{c['total_s']:.0f} s wall and {c['cpu_s']:.0f} s CPU on {c['cores']} cores at load "
+            f"average {c['load_avg_1min_start']:.1f}–{c['load_avg_1min_end']:.1f}; of that the "
+            f"sweeps, the certified margins, the limits and the time responses run at the same "
+            f"time ({st['sweeps+certify+time_response']:.0f} s together: sweeps {g('sweeps'):.0f} "
+            f"s, certified margins {g('certify'):.0f} s, limits {g('limits'):.0f} s, time "
+            f"responses {g('time_response'):.0f} s, ε/W2 sensitivity {g('eps_w2'):.0f} s), then "
+            f"figures {st['figures']:.0f} s, tables {st['tables']:.0f} s, LaTeX {st['latex']:.0f} s")
+    w = res.get("warm")
+    if w:
+        text += (f". A warm re-run (cache hit) takes {w['total_s']:.0f} s ({w['cpu_s']:.0f} s CPU, "
+                 f"load {w['load_avg_1min_start']:.1f})")
+    return text
+
+
+@fragment("bench-reproduce-readme", "docs/data/bench_reproduce.json")
+def _bench_reproduce_readme(res: dict) -> str:
+    c, w = res["cold"], res.get("warm")
+    return (f"{c['total_s']:.0f} s cold ({c['cpu_s']:.0f} s CPU, load average "
+            f"{c['load_avg_1min_start']:.0f})" + (f", {w['total_s']:.0f} s warm" if w else ""))
