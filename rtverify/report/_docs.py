@@ -639,12 +639,12 @@ _REFUTE_SUMMARY = "paper/refute/refute_summary.json"
 # ------------------------------------------------------------------------ start-up times
 @fragment("bench-cli", "docs/data/bench_cli.json")
 def _bench_cli(res: dict) -> str:
-    lines = ["| command | median wall (s) | minus `python -c pass` (s) | CPU (s) |",
-             "|---|---:|---:|---:|"]
+    lines = ["| command | median wall (s) | min wall (s) | minus `python -c pass` (s) "
+             "| CPU (s) |", "|---|---:|---:|---:|---:|"]
     base = res["python_c_pass_s"]
     for r in res["rows"]:
-        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['median_s'] - base:.2f} | "
-                     f"{r['median_cpu_s']:.2f} |")
+        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['min_s']:.2f} | "
+                     f"{r['median_s'] - base:.2f} | {r['median_cpu_s']:.2f} |")
     lines.append(f"\n({res['repeat']} runs each after a warm-up, {res['cores']} cores, load "
                  f"average {res['load_avg_1min']:.1f} while measured: with other jobs on the "
                  "machine every wall time, `python -c pass` included, grows; the CPU time of "
