@@ -33,14 +33,14 @@ def test_workers_die_when_the_parent_is_killed():
         from rtverify.study._executors import map_unordered
         gen = map_unordered(time.sleep, [120.0, 120.0], jobs=2)
         threading.Thread(target=lambda: list(gen), daemon=True).start()
-        deadline = time.time() + 60
+        deadline = time.time() + 240     # spawn workers import numpy/numba: slow under load
         while len(multiprocessing.active_children()) < 2 and time.time() < deadline:
             time.sleep(0.1)
         time.sleep(1.0)
         pids = [p.pid for p in multiprocessing.active_children()]
         tracker = getattr(resource_tracker._resource_tracker, "_pid", None)
         print(" ".join(map(str, pids + ([tracker] if tracker else []))), flush=True)
-        time.sleep(300)
+        time.sleep(600)
     """)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [os.getcwd()] + os.environ.get("PYTHONPATH", "").split(os.pathsep)))
@@ -52,8 +52,8 @@ def test_workers_die_when_the_parent_is_killed():
         assert len(pids) >= 2, line
         assert all(_alive(p) for p in pids)
         parent.send_signal(signal.SIGKILL)
-        parent.wait(timeout=10)
-        deadline = time.time() + 15
+        parent.wait(timeout=30)
+        deadline = time.time() + 60       # generous on a loaded 2-core machine
         while any(_alive(p) for p in pids) and time.time() < deadline:
             time.sleep(0.2)
         assert not [p for p in pids if _alive(p)], "orphaned worker(s) after SIGKILL"
