@@ -294,8 +294,7 @@ def _stab_row(r, first_only_tau=True):
             f"{_num(r['omega0_max_no_lagged_compensation_rad_s'])} | ")
 
 
-# "stability-table": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("stability-table", _STAB)
 def _stability_table(res: dict) -> str:
     lines = ["| controller | τ_m (s) | analytic | LMI | Floquet | simulated | w/o lagged comp. "
              "| τ_max @ 400 (ms) |", "|---|---|---:|---:|---:|---:|---:|---:|"]
@@ -326,13 +325,12 @@ def _row(res, kind, tau_s):
                 if r["controller"] == kind and math.isclose(r["tau_m_s"], tau_s))
 
 
-# "pd-limits-400": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("pd-limits-400", _STAB)
 def _pd_limits_400(res: dict) -> str:
     r = _row(res, "pd", 1 / 400)
     return (f"PD limit at τ_m = 1/400 s is {_num(r['omega0_max_analytic_rad_s'])} rad/s (worst "
-            f"frozen configuration, certified), {_num(r['omega0_max_lmi_rad_s'])} rad/s (LMI, "
-            f"all configurations and τ_m ∈ [1/800, 1/400]), "
+            f"frozen configuration, certified), {_num(r['omega0_max_lmi_rad_s'])} rad/s "
+            "(Lyapunov certificate, all configurations and τ_m ∈ [1/800, 1/400]), "
             f"{_num(r['omega0_max_floquet_rad_s'], 1)} rad/s (Floquet multipliers of the "
             f"nonlinear periodic orbit) and {_num(r['omega0_max_simulated_rad_s'], 1)} rad/s "
             "(simulation, whole-period growth test)")
@@ -345,8 +343,7 @@ def _h2_limits_400(res: dict) -> str:
             f"{_num(r['omega0_max_floquet_rad_s'])} Floquet")
 
 
-# "stability-table-full": the table itself is checked against docs/data/stability_table.csv by
-# tests/test_docs_stability_table.py (its LMI column comes from that file's run)
+@fragment("stability-table-full", _STAB)
 def _stability_table_full(res: dict) -> str:
     lines = ["| controller | τ_m (s) | ω0 analytic | ω0 LMI | ω0 Floquet | ω0 simulated "
              "| ω0 w/o lagged comp. | τ_max @ ω0=400 (ms) |",
@@ -488,20 +485,7 @@ def _h2_400(res: dict) -> str:
             f"{_num(r['omega0_max_no_lagged_compensation_rad_s'])} rad/s")
 
 
-@fragment("certified-limits-400", _STAB)
-def _certified_400(res: dict) -> str:
-    return (f"{_num(_row(res, 'pd', 1 / 400)['omega0_max_analytic_rad_s'])} (PD, δ = 10³ ω0) "
-            f"and {_num(_row(res, 'hinf', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s (H∞)")
 
-
-@fragment("h2-analytic-400", _STAB)
-def _h2_analytic_400(res: dict) -> str:
-    return f"{_num(_row(res, 'h2', 1 / 400)['omega0_max_analytic_rad_s'])} rad/s"
-
-
-@fragment("delta-literal-analytic", _DELTA)
-def _delta_literal_analytic(res: dict) -> str:
-    return f"{_num(_reading(res, 'literal 10³ rad/s')['omega0_max_analytic_rad_s'])} rad/s"
 
 
 # ----------------------------------------------------------------- ε and W2 sensitivity
@@ -655,14 +639,730 @@ _REFUTE_SUMMARY = "paper/refute/refute_summary.json"
 # ------------------------------------------------------------------------ start-up times
 @fragment("bench-cli", "docs/data/bench_cli.json")
 def _bench_cli(res: dict) -> str:
-    lines = ["| command | median wall (s) | minus `python -c pass` (s) | CPU (s) |",
-             "|---|---:|---:|---:|"]
+    lines = ["| command | median wall (s) | min wall (s) | minus `python -c pass` (s) "
+             "| CPU (s) |", "|---|---:|---:|---:|---:|"]
     base = res["python_c_pass_s"]
     for r in res["rows"]:
-        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['median_s'] - base:.2f} | "
-                     f"{r['median_cpu_s']:.2f} |")
+        lines.append(f"| `{r['command']}` | {r['median_s']:.2f} | {r['min_s']:.2f} | "
+                     f"{r['median_s'] - base:.2f} | {r['median_cpu_s']:.2f} |")
     lines.append(f"\n({res['repeat']} runs each after a warm-up, {res['cores']} cores, load "
                  f"average {res['load_avg_1min']:.1f} while measured: with other jobs on the "
                  "machine every wall time, `python -c pass` included, grows; the CPU time of "
                  "the process (user + system) much less)")
     return "\n" + "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ hand-typed numbers
+#: Contexts in which a digit is not a result (a number the code computes), with the reason.
+#: Everything else outside a generated fragment, a code span or a code block is a
+#: hand-typed number: ``hand_typed_numbers`` finds it, and the docs test fails on one that is
+#: not in the (shrinking) list of those not yet generated.
+NOT_A_RESULT = (
+    (r"(?:Sec(?:tion)?s?\.?|§|Figs?\.|Tables?|[Ee]qs?\.|formula|[Ee]quation|item|claim)\s*"
+     r"\(?\d+(?:\.\d+)*\)?(?:\s*(?:[–-]|and|,)\s*\d+(?:\.\d+)*)*",
+     "a reference to a section, figure, table, equation or list item"),
+    (r"^\s*(?:#+\s*)?\d+(?:\.\d+)*\.\s", "the number of a heading or of a list item"),
+    (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
+    (r"(?<=[A-Z][a-z]) (?:19|20)\d\d\b", "the year of a cited publication"),
+    (r"\(\d+[a-z]?\)", "an equation number of the paper"),
+    (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
+    (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
+     r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
+     r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
+     "an input: the value of a parameter at which something is evaluated"),
+    (r"\b1/\d{3}\b", "a drive time constant τ_m = 1/800 … 1/200 s (an input of the paper)"),
+    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+", "part of a name (ω0, θ2, W2, H2, m1, x1)"),
+    (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
+     "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
+)
+_NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
+
+#: Parts of the docs not scanned (file, heading the part starts with, None: the whole file;
+#: the part ends at the next heading of the same or a higher level): the refutation's
+#: write-up, whose table and verdict factors tests/test_readme_refute.py compares with the
+#: generated refutation table, and whose other numbers are still to be generated.
+NOT_SCANNED = (
+    ("docs/refute.md", None),
+    ("README.md", "## Refutation"),
+)
+
+
+def _without_code(text: str) -> str:
+    """``text`` with fragments, HTML comments, code blocks, code spans and link targets
+    blanked (line structure kept)."""
+    def blank(m):
+        return re.sub(r"[^\n]", " ", m.group(0))
+    text = _MARK.sub(blank, text)
+    text = re.sub(r"<!--.*?-->", blank, text, flags=re.S)
+    text = re.sub(r"```.*?```", blank, text, flags=re.S)
+    text = re.sub(r"`[^`\n]*`", blank, text)
+    return re.sub(r"\]\([^)\s]*\)", lambda m: "]" + " " * (len(m.group(0)) - 1), text)
+
+
+def _sections_checked_elsewhere(name: str, text: str) -> list[tuple[int, int]]:
+    spans = []
+    for f, head in NOT_SCANNED:
+        if f != name:
+            continue
+        if head is None:
+            return [(0, len(text))]
+        i = text.find("\n" + head)
+        if i < 0:
+            continue
+        level = len(head) - len(head.lstrip("#"))
+        m = re.compile(r"\n#{1,%d} " % level).search(text, i + 1)
+        spans.append((i, m.start() if m else len(text)))
+    return spans
+
+
+def hand_typed_numbers(text: str, name: str = "") -> list[str]:
+    """The lines of a doc that hold a hand-typed number (one outside a generated fragment,
+    code, and the contexts of :data:`NOT_A_RESULT`), whitespace-normalised.
+
+    Parameters
+    ----------
+    text : str
+        Markdown.
+    name : str
+        Its path relative to the repository root (for :data:`NOT_SCANNED`).
+    """
+    plain = _without_code(text)
+    for a, b in _sections_checked_elsewhere(name, plain):
+        plain = plain[:a] + re.sub(r"[^\n]", " ", plain[a:b]) + plain[b:]
+    out = []
+    for line in plain.splitlines():
+        if re.search(r"\d", _NOT_A_RESULT.sub(" ", line)):
+            out.append(" ".join(line.split()))
+    return out
+
+
+#: The lines with hand-typed numbers written before the numbers were generated
+#: (``name: line``, one a line): the docs test fails on any other, and
+#: ``experiments/update_docs.py`` drops the ones that are gone, so the list only shrinks.
+HAND_TYPED = "docs/data/hand_typed_numbers.txt"
+
+
+def hand_typed_lines(root: Path = ROOT) -> list[str]:
+    """``name: line`` for every hand-typed number line of README.md and docs/*.md."""
+    return [f"{p.relative_to(root).as_posix()}: {ln}" for p in doc_files(root)
+            for ln in hand_typed_numbers(p.read_text(), p.relative_to(root).as_posix())]
+
+
+def read_hand_typed(root: Path = ROOT) -> list[str]:
+    """The entries of :data:`HAND_TYPED` (comment lines start with #)."""
+    path = root / HAND_TYPED
+    if not path.is_file():
+        return []
+    return [ln for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
+
+
+def new_hand_typed(root: Path = ROOT) -> list[str]:
+    """Hand-typed number lines of the docs that :data:`HAND_TYPED` does not list."""
+    from collections import Counter
+    extra = Counter(hand_typed_lines(root)) - Counter(read_hand_typed(root))
+    return sorted(extra.elements())
+
+
+def shrink_hand_typed(root: Path = ROOT) -> int:
+    """Drop the entries of :data:`HAND_TYPED` whose line is gone from the docs; returns how
+    many were dropped (none is ever added)."""
+    from collections import Counter
+    path = root / HAND_TYPED
+    if not path.is_file():
+        return 0
+    have = Counter(hand_typed_lines(root))
+    keep, dropped = [], 0
+    for ln in path.read_text().splitlines():
+        if not ln or ln.startswith("#"):
+            keep.append(ln)
+        elif have[ln] > 0:
+            have[ln] -= 1
+            keep.append(ln)
+        else:
+            dropped += 1
+    if dropped:
+        atomic_write_text(path, "\n".join(keep) + "\n")
+    return dropped
+
+
+# ------------------------------------------------------------------ stability table timing
+@fragment("stability-table-timing", "docs/data/stability_table_timing.json")
+def _stability_table_timing(res: dict) -> str:
+    s = res["stages_s"]
+    return (f"{res['table_wall_s']:.0f} s wall on {res['cores']} cores ({res['workers']} "
+            f"processes, {res['script_cpu_s']:.0f} s CPU, load average "
+            f"{res['load_avg_1min_start']:.1f} at the start and {res['load_avg_1min_end']:.1f} "
+            f"at the end): simulation {s['simulation_s']:.0f} s, Floquet {s['floquet_s']:.0f} s, "
+            f"analytic limits and margins {s['analytic_s']:.0f} s; the LMI column, in the "
+            f"second process, was done {'before' if s['lmi_wait_s'] < 1 else 'after'} the "
+            "simulation")
+
+
+# ------------------------------------------------------------------------------ the audit
+_AUDIT = "docs/data/audit.json"
+
+
+@fragment("audit-table", _AUDIT)
+def _audit_table(res: dict) -> str:
+    s, mi = res["margins"]["summary"], res["misuse"]
+    rows = [("controllers audited", s["n_controllers"]),
+            ("false certificates", s["false_certificates"]),
+            ("certified, finite margin", s["certified_finite"]),
+            ("certified, infinite margin", s["certified_infinite"]),
+            ("refused (`not_certified`)", s["refused_not_certified"]),
+            ("`unstable_nominal` (design loop not Hurwitz, all true)", s["unstable_nominal"]),
+            ("float margins checked", s["float_samples"]),
+            ("float margins above the truth (> 10⁻⁶ relative)", s["float_over"]),
+            ("float margins infinite where the truth is finite", s["float_inf_missed"]),
+            ("bad-input cases (CLI / API / TOML)", mi["n_cases"]),
+            ("bad-input cases handled as required", mi["as_required"])]
+    return ("\n| audit (experiments/audit.py) | count |\n|---|---|\n"
+            + "".join(f"| {k} | {v} |\n" for k, v in rows))
+
+
+@fragment("audit-misuse-kinds", _AUDIT)
+def _audit_misuse_kinds(res: dict) -> str:
+    k = res["misuse"]["by_kind"]
+    return f"{k['cli']} CLI, {k['api']} API and {k['toml']} TOML cases"
+
+
+@fragment("audit-float-over", _AUDIT)
+def _audit_float_over(res: dict) -> str:
+    return f"{res['margins']['summary']['float_over_rel_max']:.1e}"
+
+
+@fragment("audit-command", _AUDIT)
+def _audit_command(res: dict) -> str:
+    s = res["margins"]["summary"]
+    return (f"`python experiments/audit.py --n {s['n_controllers']} --seed {s['seed']} "
+            f"--jobs {s['jobs']}`")
+
+
+# --------------------------------------------------------------- the literal δ (README item 1)
+@fragment("delta-literal-tau", _DELTA)
+def _delta_literal_tau(res: dict) -> str:
+    return f"{1e3 * _reading(res, 'literal 10³ rad/s')['tau_max_at_400_s']:.2f} ms"
+
+
+@fragment("delta-literal-sim", "docs/data/delta_evidence.json")
+def _delta_literal_sim(res: dict) -> str:
+    r = next(r for r in res["rows"] if r["omega0_rad_s"] == 400 and r["delta_rad_s"] == 1e3)
+    return (("contact lost" if r["contact_lost"] else "contact kept")
+            + f", {r['rms_force_N']:.0f} N RMS")
+
+
+@fragment("delta-large-same-limits", _DELTA)
+def _delta_large_same_limits(res: dict) -> str:
+    ref = _reading(res, "10³·ω0")
+    keys = ("omega0_max_analytic_rad_s", "omega0_max_floquet_rad_s")
+    big = [r for r in res["rows"] if r["delta_rad_s"] != "" and isinstance(r["delta_rad_s"], float)
+           and r["delta_rad_s"] >= 1e5]
+    dev = max(abs(r[k] / ref[k] - 1) for r in big for k in keys)
+    return f"any δ ≥ 10⁵ rad/s gives the same limits within {100 * dev:.1f} %"
+
+
+# -------------------------------------------------------------- design constants and ρ*
+_DCONST = "docs/data/design_constants.json"
+
+
+@fragment("design-bandwidth-readme", _DCONST)
+def _design_bandwidth_readme(res: dict) -> str:
+    return (f"ω_b/ω0 = {res['omega_b_ratio']:.4f} = √(2 + (3/2)√2), α_b = √(2/3), "
+            f"α3 = √(2 + √2) = {res['alpha3']['1']:.3f}")
+
+
+@fragment("design-bandwidth-md", _DCONST)
+def _design_bandwidth_md(res: dict) -> str:
+    return (f"\n- Second definition, |T(jω_b)| = max|T|/√2 for T = (2ω0 s + ω0²)/(s + ω0)², "
+            f"computed numerically:\n  ω_b/ω0 = {res['omega_b_ratio']:.7f} = √(2 + (3/2)√2) "
+            f"(the paper's garbled \"√(2 + 3/2)√2\"), peak |T| = {res['peak']:.5f} = 2/√3 at\n"
+            f"  ω0/√2, α_b = {res['alpha_b']:.5f} = √(2/3). First definition (α_b = 1/√2 "
+            f"absolute): ω_b/ω0 = {res['omega_b_ratio_first_definition']:.4f} = √(3 + √10).\n"
+            f"- α3 = α_b (1 + (ω_b/ω0)²)^(m3/2): **α3 = {res['alpha3']['1']:.5f} = √(2 + √2) "
+            f"for m3 = 1** (the paper's \"≈ 2\"),\n  {res['alpha3']['2']:.4f} for m3 = 2.\n")
+
+
+@fragment("pd-excess", _DCONST)
+def _pd_excess(res: dict) -> str:
+    return f"2/α3 = {res['pd_excess']:.3f}"
+
+
+def _design_row(res: dict, kind: str) -> dict:
+    return next(r for r in res["rows"] if r["kind"] == kind)
+
+
+@fragment("design-bandwidths", "docs/data/design_table.json")
+def _design_bandwidths(res: dict) -> str:
+    b = {k: _design_row(res, k)["bandwidth_ratio"] for k in ("pd", "hinf", "h2")}
+    return (f"**{b['pd']:.4f} (PD, δ = 10³ ω0), {b['hinf']:.4f} (H∞), {b['h2']:.4f} (H2, "
+            "γ = 10³)**")
+
+
+@fragment("pd-norm-at-rho-star", "docs/data/design_table.json")
+def _pd_norm(res: dict) -> str:
+    return f"{_design_row(res, 'pd')['achieved_norm']:.3f}"
+
+
+@fragment("design-dimensions", "docs/data/design_table.json")
+def _design_dimensions(res: dict) -> str:
+    return " / ".join(str(_design_row(res, k)["dimension"]) for k in ("pd", "hinf", "h2"))
+
+
+def _rho_star(res: dict) -> float:
+    rhos = {round(r["rho"], 6) for r in res["rows"] if r["kind"] == "hinf"}
+    if len(rhos) != 1:
+        raise ValueError(f"ρ* differs between the ω0 of the design table: {sorted(rhos)}")
+    return rhos.pop()
+
+
+@fragment("rho-star", "docs/data/design_table.json")
+def _rho_star_fragment(res: dict) -> str:
+    return f"ρ* = {_rho_star(res):.6f}"
+
+
+# ------------------------------------------------------------------------ simulator speed
+@fragment("bench-simulate", "docs/data/bench_simulate.json")
+def _bench_simulate(res: dict) -> str:
+    d = res["rms_rel_diff"]
+    rows = [(f"study grid: PD, {res['n_omega0']} ω0 (50–1000 rad/s) × {res['n_tau_m']} τ_m "
+             f"(1/800…1/200 s), {res['n_runs']} runs × 2 s",
+             f"{res['grid_wall_s']:.2f} s ({res['grid_cpu_s']:.2f} s CPU)"),
+            ("time per run (batched)", f"{1e3 * res['per_run_s']:.1f} ms"),
+            ("one run with `solve_ivp` (LSODA, Python RHS, rtol 10⁻⁸), PD ω0 = 400, "
+             "τ_m = 1/400", f"{res['reference_wall_s']:.0f} s ({res['reference_cpu_s']:.0f} s "
+             f"CPU; {_sci(res['reference_nfev'])} RHS calls)"),
+            ("speed-up per run", f"≈ {_sig2(res['speed_up'])}× in wall time, ≈ "
+             f"{_sig2(res['reference_cpu_s'] / (res['grid_cpu_s'] / res['n_runs']))}× in CPU "
+             "time"),
+            ("RMS agreement batched vs LSODA (position, force, Euclidean)",
+             ", ".join(_sci(d[k]) for k in ("rms_position_m", "rms_force_N",
+                                            "rms_position_euclid_m")) + " relative"),
+            ("peak memory of the grid run", f"{res['peak_rss_mib']:.0f} MiB RSS (numba/LLVM "
+             "included)")]
+    return ("\n| quantity | value |\n|---|---|\n" + "".join(f"| {a} | {b} |\n" for a, b in rows)
+            + f"\n(load average {res['load_avg_1min_start']:.1f} at the start and "
+            f"{res['load_avg_1min_end']:.1f} at the end, {res['cores']} cores)\n")
+
+
+def _sig2(x: float) -> str:
+    """Two significant digits, thousands separated by a space (20 000)."""
+    e = int(math.floor(math.log10(abs(x))))
+    v = round(x, -(e - 1))
+    return f"{v:,.0f}".replace(",", " ") if e >= 1 else f"{v:.2g}"
+
+
+# ------------------------------------------------------------------------- LMI benchmark
+_BLMI = "docs/data/bench_lmi.json"
+_LMI_RUNS = ("eps=0.01,w2=0.01", "eps=0.0001,w2=0.0001")
+_LMI_METHODS = (("lmi (this library), cold", "`lmi`, cold (construction included)"),
+                ("lmi (this library), warm", "`lmi`, warm (`HinfWorkspace` reused)"),
+                ("python-control hinfsyn (slycot)", "python-control `hinfsyn` (slycot `sb10ad`)"),
+                ("dkpy HinfSynLmi (defaults)", "dkpy `HinfSynLmi`, defaults"),
+                ("dkpy HinfSynLmi (strictness 1e-6)", "dkpy `HinfSynLmi`, strictness 1e−6"),
+                ("dkpy HinfSynLmi (strictness 1e-4)", "dkpy `HinfSynLmi`, strictness 1e−4"),
+                ("slycot sb10fd at our γ", "slycot `sb10fd` at our γ"))
+
+
+def _ms(t: float) -> str:
+    return f"{1e3 * t:.0f} ms" if t >= 1e-3 else f"{1e3 * t:.1f} ms"
+
+
+def _lmi_row(rows, method):
+    return next((r for r in rows if r["method"] == method), None)
+
+
+def _lmi_status(r) -> str:
+    """'certified (balanced)' from 'certified (balanced route)'."""
+    return r["status"].replace(" route)", ")")
+
+
+def _lmi_cells(r) -> list[str]:
+    """time, γ, verified of one method (paper-plant table of docs/lmi.md)."""
+    if r is None:
+        return ["", "not run", ""]
+    if "error" in r:
+        return [_ms(r["time_s"]) if "time_s" in r else "",
+                "no controller (status not optimal)" if "status" in r["error"] else r["error"],
+                ""]
+    g = f"{r['gamma']:.6f}" + (" (claimed)" if r["status"] == "reported" and
+                                 r["method"].startswith("python-control") else "")
+    if not r["stable"]:
+        v = "**unstable**"
+    else:
+        v = f"{r['verified_norm']:.6f}"
+        if r["status"].startswith(("certified", "verified")):
+            v += f", {_lmi_status(r)}"
+        elif r["verified_norm"] > r["gamma"] * (1 + 1e-9) and "sb10fd" in r["method"]:
+            v += " (> γ)"
+    return [_ms(r["time_s"]), g, v]
+
+
+@fragment("bench-lmi-paper", _BLMI)
+def _bench_lmi_paper(res: dict) -> str:
+    a, b = (res[k] for k in _LMI_RUNS)
+    lines = [f"| method | ε = w2 = 1e−2 (γ* = {a['gamma_opt_riccati']:.6f}): time | γ | verified "
+             f"| ε = w2 = 1e−4 (γ* = {b['gamma_opt_riccati']:.6f}): time | γ | verified |",
+             "|---|---|---|---|---|---|---|"]
+    for m, label in _LMI_METHODS:
+        cells = _lmi_cells(_lmi_row(a["rows"], m)) + _lmi_cells(_lmi_row(b["rows"], m))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-textbook", _BLMI)
+def _bench_lmi_textbook(res: dict) -> str:
+    t = res[_LMI_RUNS[0]]["textbook"]
+    lines = [f"The textbook plant (python-control's `mixsyn` example shape), Riccati γ* = "
+             f"{t['gamma_opt_riccati']:.6f}:", "", "| method | time/solve | γ | verified |",
+             "|---|---|---|---|"]
+    for m, label in _LMI_METHODS:
+        r = _lmi_row(t["rows"], m)
+        lines.append(f"| {label} | " + " | ".join(_lmi_cells(r)) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-bisection", _BLMI)
+def _bench_lmi_bisection(res: dict) -> str:
+    parts = []
+    for k, name in zip(_LMI_RUNS, ("ε = w2 = 1e−2", "ε = w2 = 1e−4")):
+        b = res[k]["bisection"]
+        parts.append(f"{name}: ρ_max = {b['rho_max_lmi']:.6f}, Riccati "
+                     f"{b['rho_max_riccati']:.6f} ({100 * b['relative_difference']:+.3f} %), "
+                     f"{b['solves']} solves in {b['wall_s']:.2f} s = {_ms(b['per_solve_s'])} "
+                     f"per solve including construction, final controller {b['final_status']}")
+    return "Bisection on ρ at γ = 1 (elimination LMIs, compiled once): " + "; ".join(parts)
+
+
+def _lmi_load(res: dict) -> str:
+    lo = min(res[k]["load_avg_1min_start"] for k in _LMI_RUNS)
+    hi = max(max(res[k]["load_avg_1min_start"], res[k]["load_avg_1min_end"]) for k in _LMI_RUNS)
+    return f"load average {lo:.1f}–{hi:.1f}"
+
+
+@fragment("bench-lmi-setup", _BLMI)
+def _bench_lmi_setup(res: dict) -> str:
+    a = res[_LMI_RUNS[0]]
+    v = a["versions"]
+    return (f"One run of `python experiments/bench_lmi.py --repeats {a['repeats']}` and one with "
+            f"`--eps 1e-4 --w2 1e-4` (the design defaults), dkpy {v['dkpy']} and python-control "
+            f"{v['control']} / slycot {v['slycot']} in the same process, on {a['cores']} cores "
+            f"({_lmi_load(res)}; CPU time of the two runs {a['cpu_s']:.0f} s and "
+            f"{res[_LMI_RUNS[1]]['cpu_s']:.0f} s). Times are medians of {a['repeats']} repeats")
+
+
+@fragment("bench-lmi-readme", _BLMI)
+def _bench_lmi_readme(res: dict) -> str:
+    a, b = (res[k] for k in _LMI_RUNS)
+
+    def v(r):
+        if r is None or "error" in r:
+            return "no controller"
+        return f"{r['verified_norm']:.4g}" if r["stable"] else "unstable"
+
+    lines = [f"Benchmark (`python experiments/bench_lmi.py`, paper plant at ω0 = "
+             f"{a['plant']['omega0_rad_s']:.0f} rad/s, ρ = {a['plant']['rho']:g}; ε = w2 = 10⁻² "
+             f"(Riccati γ* = {a['gamma_opt_riccati']:.6f}) and the design defaults 10⁻⁴ (γ* = "
+             f"{b['gamma_opt_riccati']:.6f}); medians of {a['repeats']} on {a['cores']} cores, "
+             f"{_lmi_load(res)}; details in docs/lmi.md):", "",
+             "| method | time per solve (10⁻² / 10⁻⁴) | verified closed-loop γ (10⁻² / 10⁻⁴) |",
+             "|---|---:|---|"]
+    for m, label in (_LMI_METHODS[0], _LMI_METHODS[1]):
+        ra, rb = _lmi_row(a["rows"], m), _lmi_row(b["rows"], m)
+        cert = ", certified" if all(r["status"].startswith("certified") for r in (ra, rb)) else ""
+        lines.append(f"| {label} | {_ms(ra['time_s'])[:-3]} / {_ms(rb['time_s'])} | "
+                     f"{v(ra)} / {v(rb)}{cert} |")
+    ba, bb = a["bisection"], b["bisection"]
+    fin = ("final controller certified" if ba["final_status"] == bb["final_status"] == "certified"
+           else f"final controller {ba['final_status']} / {bb['final_status']}")
+    lines.append(f"| `lmi`, one solve inside the ρ bisection | {_ms(ba['per_solve_s'])[:-3]} / "
+                 f"{_ms(bb['per_solve_s'])} | {fin} |")
+    for m, label in (_LMI_METHODS[2], _LMI_METHODS[3], _LMI_METHODS[5]):
+        ra, rb = _lmi_row(a["rows"], m), _lmi_row(b["rows"], m)
+        ta = _ms(ra["time_s"])[:-3] if ra and "time_s" in ra else "—"
+        tb = _ms(rb["time_s"]) if rb and "time_s" in rb else "—"
+        lines.append(f"| {label} | {ta} / {tb} | {v(ra)} / {v(rb)} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("bench-lmi-per-solve", _BLMI)
+def _bench_lmi_per_solve(res: dict) -> str:
+    t = sorted(res[k]["bisection"]["per_solve_s"] for k in _LMI_RUNS)
+    return f"{_ms(t[0])[:-3]}–{_ms(t[1])}"
+
+
+@fragment("bench-lmi-dkpy-factor", _BLMI)
+def _bench_lmi_dkpy_factor(res: dict) -> str:
+    f = [r["verified_norm"] / res[k]["gamma_opt_riccati"] for k in _LMI_RUNS
+         for r in res[k]["rows"] if r["method"].startswith("dkpy") and "error" not in r
+         and r["stable"]]
+    return f"{min(f):.1f}–{max(f):.1f}×" if f else "never stable"
+
+
+@fragment("lmi-below-analytic", _STAB)
+def _lmi_below_analytic(res: dict) -> str:
+    """The LMI limit's gap below the analytic one: its range over the rows, and the rows
+    where the bisection stops at its lower end (gap ≥ 4.9 %, the 0.95 ω_an start)."""
+    gap = {(r["controller"], r["tau_m_s"]): 100 * (1 - r["omega0_max_lmi_rad_s"]
+                                                 / r["omega0_max_analytic_rad_s"])
+           for r in res["rows"]}
+    low = {k: g for k, g in gap.items() if g >= 4.9}
+    rest = [g for k, g in gap.items() if k not in low]
+    text = f"The LMI limit is {min(rest):.2f}–{max(rest):.1f} % below the analytic limit"
+    if low:
+        kinds = sorted({k for k, _ in low})
+        taus = " and ".join(_frac(t) for _, t in sorted(low, key=lambda k: k[1]))
+        text += (f", except {', '.join(_LABEL[k] for k in kinds)} at τ_m = {taus} s "
+                 f"({max(low.values()):.1f} %")
+    return text
+
+
+@fragment("floquet-above-analytic", _STAB)
+def _floquet_above_analytic(res: dict) -> str:
+    d = [100 * (r["omega0_max_floquet_rad_s"] / r["omega0_max_analytic_rad_s"] - 1)
+         for r in res["rows"]]
+    return f"+{min(d):.0f} to +{max(d):.0f} %"
+
+
+@fragment("h2-hsv-poles", _DCONST)
+def _h2_hsv_poles(res: dict) -> str:
+    h = res["h2"]
+    hsv = ", ".join(f"{x:.2g}" if x < 0.1 else f"{x:.2f}" for x in h["hankel_singular_values"])
+    p = h["poles_real"]
+    return (f"Hankel singular values {hsv} after\n  balancing) → **dimension 8**. Poles: −ω1 "
+            f"(double, {_sci(-p[-1])} ω0), ≈ −{-p[1]:.2f} ω0, {_sci(p[0]).replace('-', '−')} ω0")
+
+
+@fragment("h2-vs-genuine", _DCONST)
+def _h2_vs_genuine(res: dict) -> str:
+    h = res["h2"]
+    return (f"At γ = 10³ the two\nagree to {_sci(h['gamma_1e3_vs_d11_dropped'])} over "
+            f"0.1–100 ω0 ({_sci(h['gamma_1e2_vs_d11_dropped'])} at γ = 10²)")
+
+
+@fragment("h2-w1-strictly-proper", _DCONST)
+def _h2_w1sp(res: dict) -> str:
+    h = res["h2"]
+    lo, hi = h["w1_strictly_proper_vs_d11_dropped"]
+    return (f"its controller differs by {100 * lo:.0f}–{100 * hi:.0f} % in\n0.1–100 ω0, its own "
+            f"cost is {h['w1_strictly_proper_cost']:.5f} (vs "
+            f"{h['gamma_1e3_cost_w1_strictly_proper']:.5f} for the γ = 10³ controller), "
+            f"bandwidth {h['w1_strictly_proper_bandwidth_ratio']:.3f} ω0")
+
+
+@fragment("h2-vs-genuine-readme", _DCONST)
+def _h2_vs_genuine_readme(res: dict) -> str:
+    h = res["h2"]
+    lo, hi = h["w1_strictly_proper_vs_d11_dropped"]
+    return (f"to {_sci(h['gamma_1e3_vs_d11_dropped'])}; an H2 design with a strictly proper W1 "
+            f"is a different problem ({100 * lo:.0f}–{100 * hi:.0f} %\n   different controller)")
+
+
+@fragment("h2-cost", "docs/data/design_table.json")
+def _h2_cost(res: dict) -> str:
+    return f"{_design_row(res, 'h2')['achieved_norm']:.5f}"
+
+
+# --------------------------------------------------------------- the LMI library's audit
+_LMI_AUDIT = "experiments/audit_lmi.json"
+
+
+def _e(x: float) -> str:
+    """1.3e−8 style (the docs' notation for tolerances and tightness)."""
+    m = f"{x:.1e}".replace("e-0", "e−").replace("e+0", "e").replace("e-", "e−")
+    return "1" + m[3:] if m.startswith("1.0e") else m
+
+
+@fragment("lmi-audit-family", _LMI_AUDIT)
+def _lmi_audit_family(res: dict) -> str:
+    return (f"The family has {res['systems']} seeded systems (seed {res['seed']}), "
+            f"{res['per_class']} in each of {len(res['by_class'])} classes")
+
+
+@fragment("lmi-audit-unstable-count", _LMI_AUDIT)
+def _lmi_audit_unstable_count(res: dict) -> str:
+    return f"{res['unstable']['systems']} further systems are unstable"
+
+
+@fragment("lmi-audit-rtol", _LMI_AUDIT)
+def _lmi_audit_rtol(res: dict) -> str:
+    return f"`rtol` = {_e(res['rtol'])}"
+
+
+def _statuses(st: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in st.items())
+
+
+@fragment("lmi-audit-table", _LMI_AUDIT)
+def _lmi_audit_table(res: dict) -> str:
+    h, g = res["hinf"], res["h2"]
+    q = ("0.5", "0.9", "0.99", "1.0")
+
+    def tight(x):
+        return " / ".join(_e(x["tightness_quantiles"][k]) for k in q)
+    nh, ng = h["status"].get("certified", 0), g["status"].get("certified", 0)
+    rows = [("statuses", _statuses(h["status"]), _statuses(g["status"])),
+            ("false certificates", h["false_certificates"], g["false_certificates"]),
+            ("uncertified results with a value", h["uncertified_with_value"],
+             g["uncertified_with_value"]),
+            ("certified but `verify(exact=True)` fails", h["exact_recheck_failed"],
+             g["exact_recheck_failed"]),
+            ("`rel_gap` understates the tightness", h["rel_gap_understated"],
+             g["rel_gap_understated"]),
+            ("tightness, median / 90 % / 99 % / max", tight(h), tight(g)),
+            (f"certified within 10·rtol = {_e(10 * res['rtol'])}",
+             f"{h['within_10_rtol']} of {nh}", f"{g['within_10_rtol']} of {ng}"),
+            ("certified within 1e−3", f"{h['within_1e-3']} of {nh}",
+             f"{g['within_1e-3']} of {ng}")]
+    lines = ["| | H∞ (`hinf_norm`, LMI) | H2 (`h2_norm`, LMI) |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    lines += ["", "Certified / not certified / solver failed (or infeasible), by class:", "",
+              "| class | H∞ | H2 |", "|---|---|---|"]
+
+    def by(x, c):
+        s = x["status_by_class"].get(c, {})
+        return (f"{s.get('certified', 0)} / {s.get('not_certified', 0)} / "
+                f"{s.get('solver_failed', 0) + s.get('infeasible', 0)}")
+    lines += [f"| {c} | {by(h, c)} | {by(g, c)} |" for c in sorted(res["by_class"])]
+    m = res["ham"]
+    u = res["unstable"]
+    lines += ["", f"Hamiltonian routine: status `computed` for "
+              f"{m['status'].get('computed', 0)} of {res['systems']}; below the rigorous lower "
+              f"bound (by more than 1e−9): **{m['below_rigorous_lower_bound']}**; |value/lower − 1| "
+              f"median {_e(m['rel_error_quantiles']['0.5'])}, 99 % "
+              f"{_e(m['rel_error_quantiles']['0.99'])}, max {_e(m['rel_error_quantiles']['1.0'])}.",
+              "", f"Unstable systems: {u['systems']} (all unstable by the enclosures: "
+              f"{u['truth_unstable']}); refused (`ValueError`) by the Hamiltonian routine "
+              f"{u['refused']['ham']}, by `hinf_norm` {u['refused']['hinf']}, by `h2_norm` "
+              f"{u['refused']['h2']}; a number returned: "
+              f"{sum(u['returned_a_number'].values())}.",
+              "", f"Truth: stability undecided for {res['truth_unknown']} systems, H∞ bracket "
+              f"missing for {res['hinf_bracket_missing']} (excluded from the H∞ counts). Wall "
+              f"time {res['wall_s'] / 60:.0f} min on 2 shared cores."]
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("lmi-audit-uncertified", _LMI_AUDIT)
+def _lmi_audit_uncertified(res: dict) -> str:
+    names = {"near_unstable": "near-unstable", "lightly_damped": "lightly damped",
+             "non_normal": "non-normal", "multi_scale": "multi-time-scale",
+             "random": "random", "feedthrough": "high-feedthrough"}
+    n = {c: s.get("not_certified", 0) + s.get("solver_failed", 0)
+         for c, s in res["hinf"]["status_by_class"].items()}
+    parts = [f"{names.get(c, c)} ({k})" for c, k in sorted(n.items(), key=lambda x: -x[1]) if k]
+    return ", ".join(parts[:-1]) + " and " + parts[-1] if len(parts) > 1 else "".join(parts)
+
+
+@fragment("ideal-pd-limit-400", _DELTA)
+def _ideal_pd_limit_400(res: dict) -> str:
+    return f"{_reading(res, 'ideal (∞)')['omega0_max_analytic_rad_s']:.1f} rad/s"
+
+
+@fragment("delta-literal-sim-force", "docs/data/delta_evidence.json")
+def _delta_literal_sim_force(res: dict) -> str:
+    r = next(r for r in res["rows"] if r["omega0_rad_s"] == 400 and r["delta_rad_s"] == 1e3)
+    return (("loses contact" if r["contact_lost"] else "keeps contact")
+            + f", with an RMS force error of {r['rms_force_N']:.0f} N")
+
+
+@fragment("bench-simulate-speedup", "docs/data/bench_simulate.json")
+def _bench_simulate_speedup(res: dict) -> str:
+    return f"≈ {_sig2(res['speed_up'])}×"
+
+
+# ---------------------------------------------------------------------- claims of the paper
+_CLAIMS = "docs/data/claims.json"
+
+
+def _verdict_of(verdict: str, part: str) -> str:
+    """'reproduced' / 'contradicted' for ``part`` ('force', 'position') of a magnitudes
+    verdict such as 'partly: force reproduced, position contradicted (…)'."""
+    if verdict == "reproduced" or verdict == "contradicted":
+        return verdict
+    m = re.search(part + r" (reproduced|contradicted)", verdict)
+    return m.group(1) if m else verdict
+
+
+def _head(verdict: str) -> str:
+    """The verdict's first word ('partly' of 'partly: …')."""
+    return verdict.split(":")[0]
+
+
+@fragment("claims-readme", _CLAIMS)
+def _claims_readme(res: dict) -> str:
+    v, a, t = res["verdicts"], res["at_400"], res["theta2_hinf_400"]
+    forces = ", ".join(f"{_LABEL[k]} {a[k]['rms_force_N']:.1f} N" for k in ("pd", "hinf", "h2"))
+    pos = a["hinf"]["rms_position_m"] * 1e6
+    text = (f"errors of several N at ω0 = 400 rad/s — {_verdict_of(v['magnitudes'], 'force')} "
+            f"({forces}); several µm — {_verdict_of(v['magnitudes'], 'position')} (≈ {pos:.0f} "
+            "µm, set by the fixed 140 rad/s trajectory loop, see below); PD ≈ H∞ better than H2 — "
+            f"{_head(v['ranking'])}; no stabilisation beyond 800 rad/s — {_head(v['limit800'])} "
+            f"(see 2.); errors growing monotonically with τ_m — {_head(v['monotone_tau'])}; "
+            f"dimensions 2/6/8 — {_head(v['dimensions'])}; no perceptible influence of ε and W2 "
+            f"— {_head(v['eps_w2'])}.")
+    if t:
+        text += (f" θ2 = 5 instead of 10 changes the RMS position error by "
+                 f"{100 * t['rms_position_change']:+.0f} % and the force error by "
+                 f"{100 * t['rms_force_change']:+.0f} % (H∞, ω0 = 400 rad/s)").replace("-", "−")
+        text += "."
+    return text
+
+
+@fragment("claims-study", _CLAIMS)
+def _claims_study(res: dict) -> str:
+    v, a, t, r = (res["verdicts"], res["at_400"], res["theta2_hinf_400"],
+                  res["force_ratios"])
+    forces = ", ".join(f"{_LABEL[k]} {a[k]['rms_force_N']:.1f} N" for k in ("hinf", "pd", "h2"))
+    lines = [f"- error magnitudes at ω0 = 400 ({forces}; position ≈ "
+             f"{a['hinf']['rms_position_m'] * 1e6:.0f} µm): {v['magnitudes']};",
+             "- PD ≈ H∞, both better than H2: " + v["ranking"]
+             + (f" (median RMS force H∞/PD = {r['hinf_over_pd']:.2f}, H2/PD = "
+                f"{r['h2_over_pd']:.2f} over the {r['n_omega0']} ω0 where all three are stable)"
+                if r else "") + ";",
+             f"- no controller stabilises beyond 800 rad/s at τ_m = 1/400 s: {v['limit800']};",
+             f"- monotone growth with τ_m: {v['monotone_tau']};",
+             f"- dimensions 2 / 6 / 8: {v['dimensions']};",
+             f"- ε and W2 without perceptible influence: {v['eps_w2']};"]
+    if t:
+        lines.append("- θ2 = 5 instead of 10 (H∞, ω0 = 400 rad/s): " + (
+            f"RMS position {100 * t['rms_position_change']:+.0f} %, RMS force "
+            f"{100 * t['rms_force_change']:+.0f} %").replace("-", "−") + " (informational).")
+    lines.append(f"\n(`docs/data/claims.json`, from the `rtverify reproduce` run of commit "
+                 f"{(res['commit_of_the_run'] or 'unknown')[:12]}"
+                 + (" with uncommitted changes" if res["run_had_uncommitted_changes"] else "")
+                 + ", `python experiments/claims_summary.py OUT --data docs/data/claims.json`)")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("position-error-400", _CLAIMS)
+def _position_error_400(res: dict) -> str:
+    return f"≈ {res['at_400']['hinf']['rms_position_m'] * 1e6:.0f} µm"
+
+
+# ------------------------------------------------------------------ reproduce timing
+@fragment("bench-reproduce", "docs/data/bench_reproduce.json")
+def _bench_reproduce(res: dict) -> str:
+    c = res["cold"]
+    st = c["stages_s"]
+
+    def g(k):
+        return st.get(k, st.get(f"  {k} (overlapped)", math.nan))
+    text = (f"cold cache, {c['rows']} rows / {c['scenarios']} unique scenarios of 2 s): "
+            f"{c['total_s']:.0f} s wall and {c['cpu_s']:.0f} s CPU on {c['cores']} cores at load "
+            f"average {c['load_avg_1min_start']:.1f}–{c['load_avg_1min_end']:.1f}; of that the "
+            f"sweeps, the certified margins, the limits and the time responses run at the same "
+            f"time ({st['sweeps+certify+time_response']:.0f} s together: sweeps {g('sweeps'):.0f} "
+            f"s, certified margins {g('certify'):.0f} s, limits {g('limits'):.0f} s, time "
+            f"responses {g('time_response'):.0f} s, ε/W2 sensitivity {g('eps_w2'):.0f} s), then "
+            f"figures {st['figures']:.0f} s, tables {st['tables']:.0f} s, LaTeX {st['latex']:.0f} s")
+    w = res.get("warm")
+    if w:
+        text += (f". A warm re-run (cache hit) takes {w['total_s']:.0f} s ({w['cpu_s']:.0f} s CPU, "
+                 f"load {w['load_avg_1min_start']:.1f})")
+    return text
+
+
+@fragment("bench-reproduce-readme", "docs/data/bench_reproduce.json")
+def _bench_reproduce_readme(res: dict) -> str:
+    c, w = res["cold"], res.get("warm")
+    return (f"{c['total_s']:.0f} s cold ({c['cpu_s']:.0f} s CPU, load average "
+            f"{c['load_avg_1min_start']:.0f})" + (f", {w['total_s']:.0f} s warm" if w else ""))
