@@ -52,6 +52,8 @@ ROOT = Path(__file__).resolve().parents[1]
 EARLIER_REFUTE_COLD_S = {"2 idle cores, previous release": 237.0,
                          "2 cores at load up to 14, previous release (CPU of the "
                          "certificates 1660 s)": 975.1}
+#: The cold-run target (s, 2 idle cores) the run is compared with.
+TARGET_COLD_S = 120.0
 #: Result tables of the committed refutation run.
 PAPER_REFUTE = ROOT / "paper" / "refute"
 #: Columns that say *how* a member was certified (the route), not what was decided.
@@ -207,6 +209,7 @@ def refute_cold(jobs: int, keep: str | None = None) -> dict:
         out.update(decided_counts(Path(d) / "refute_members.csv"))
         out.update(compare_with_paper(Path(d)))
     out["earlier_cold_s"] = EARLIER_REFUTE_COLD_S
+    out["target_s"] = TARGET_COLD_S
     return out
 
 
