@@ -65,10 +65,11 @@ def _key(kind: str, payload: dict, salt: str) -> str:
 class _Cache:
     """Thin wrapper over the study's RowCache (or a dict when caching is off)."""
 
-    def __init__(self, directory: Path | None):
+    def __init__(self, directory: Path | None, autoflush: bool = True):
         from rtverify.study._cache import RowCache
 
         self.rc = RowCache(directory) if directory is not None else None
+        self.autoflush = autoflush
         self.mem: dict[str, dict] = {}
         self.pending: list[dict] = []
         self.hits = 0
@@ -88,7 +89,7 @@ class _Cache:
         row = dict(row, key=key)
         self.mem[key] = row
         self.pending.append(row)
-        if len(self.pending) >= 20:
+        if self.autoflush and len(self.pending) >= 20:
             self.flush()
 
     def flush(self):
@@ -449,20 +450,59 @@ def _setup(cache_dir, jobs, candidates, tau_grid_s, params, sim_options, progres
                   Ke=float(params.environment.stiffness_N_per_m), jobs=jobs, progress=progress)
 
 
+def _candidate_members(cand, dist, store, salt, kappa, tau_hi) -> list[Member]:
+    """One candidate's grid members and edge members (deduplicated by member id)."""
+    ms = [_design_member(cand, p, dist, store, salt) for p in cand.grid]
+    if cand.edge is not None:
+        ms += _edge_members(cand, dist, store, salt, kappa, tau_hi)
+    seen, out = set(), []
+    for m in ms:
+        if m.member_id not in seen:
+            seen.add(m.member_id)
+            out.append(m)
+    return out
+
+
+def _design_worker(name, dist, cache_dir, salt, kappa, tau_hi):
+    """Worker: a registered candidate's members, with the cache rows it created."""
+    # reads the cache; the rows it creates go back to the caller, which writes them
+    store = _Cache(Path(cache_dir) if cache_dir is not None else None, autoflush=False)
+    ms = _candidate_members(get_candidate(name), dist, store, salt, kappa, tau_hi)
+    return ms, store.pending, store.hits, store.misses
+
+
 def _stage_designs(S: _Setup, dist) -> list[Member]:
-    """Every candidate at its grid points and its edge members (deduplicated by member id)."""
-    members: list[Member] = []
+    """Every candidate at its grid points and its edge members (deduplicated by member id).
+
+    With more than one worker and registered candidates, the candidates are designed in
+    parallel (one task per candidate; the members are assembled in candidate order, so the
+    result does not depend on the schedule); otherwise one after the other.
+    """
     bar = _bar(len(S.cands), "designs", S.progress)
-    for cand in S.cands:
-        ms = [_design_member(cand, p, dist, S.store, S.salt) for p in cand.grid]
-        if cand.edge is not None:
-            ms += _edge_members(cand, dist, S.store, S.salt, S.kappa, S.tau_hi)
-        seen = set()
-        for m in ms:
-            if m.member_id not in seen:
-                seen.add(m.member_id)
-                members.append(m)
-        bar.update(1)
+    registered = all(registry().get(c.name) is c for c in S.cands)
+    if S.jobs != 1 and registered and len(S.cands) > 1:
+        from rtverify.study._executors import map_unordered
+
+        cache_dir = S.store.rc.directory if S.store.rc is not None else None
+        # the surrogate-optimised candidates (the longest tasks) first
+        order = sorted(range(len(S.cands)), key=lambda i: (
+            "disturbance" not in inspect.signature(S.cands[i].design).parameters, i))
+        per: dict[int, list[Member]] = {}
+        for j, (ms, rows, hits, misses) in map_unordered(
+                _design_worker, [S.cands[i].name for i in order],
+                args=(dist, cache_dir, S.salt, S.kappa, S.tau_hi), jobs=S.jobs):
+            per[order[j]] = ms
+            for row in rows:
+                S.store.put(row["key"], {k: v for k, v in row.items() if k != "key"})
+            S.store.hits += hits
+            S.store.misses += misses
+            bar.update(1)
+        members = [m for i in range(len(S.cands)) for m in per[i]]
+    else:
+        members = []
+        for cand in S.cands:
+            members += _candidate_members(cand, dist, S.store, S.salt, S.kappa, S.tau_hi)
+            bar.update(1)
     bar.close()
     S.store.flush()
     return members
