@@ -69,39 +69,32 @@ def test_delta_table_matches_results_file():
                          _fmt(r["omega0_max_floquet_rad_s"])], r["reading"]
 
 
-def test_refutation_cold_run_numbers_match_results_file():
-    """The cold-run figures quoted in README.md and docs/refute.md are those of
-    docs/data/refute_cold_run.json, and its per-route CPU times add up."""
-    import json
+def test_refutation_cold_run_results_file_is_consistent():
+    """docs/data/refute_cold_run.json (rendered into README.md and docs/refute.md by the
+    fragments): its per-route certificate times add up, every member is counted once, and
+    the route counts agree with the members table of the same run."""
+    from rtverify.report._docs import load_results_file
 
-    d = json.loads((DATA / "refute_cold_run.json").read_text())
-    readme = (ROOT / "README.md").read_text()
-    refute_md = (ROOT / "docs" / "refute.md").read_text()
-    for text in (readme, refute_md):
-        assert f"{d['wall_s']:.0f} s" in text and f"{d['stages_s']['certify']:.0f} s" in text
-    routes = d["certificate_cpu_s_by_route"]
-    assert sum(r["members"] for r in routes.values()) == 84
-    assert abs(sum(r["sum_s"] for r in routes.values()) - d["certificate_cpu_s_total"]) < 1.0
-    nc = routes["not_certified (all four attempts)"]
-    assert nc["members"] == 9 and f"{nc['sum_s']:.0f} s" in refute_md
-    assert f"{routes['sdpa_gmp']['sum_s']:.0f} s" in refute_md
+    d = load_results_file(DATA / "refute_cold_run.json")
+    routes = d["certificate_s_by_route"]
+    assert sum(r["members"] for r in routes.values()) == d["n_members"]
+    assert abs(sum(r["sum_s"] for r in routes.values()) - d["certificate_s_total"]) < 1.0
+    assert sum(d["robust_status_counts"].values()) == d["n_members"]
+    assert "solver_failed" not in d["robust_status_counts"]
+    for route, n in d["lmi_route_counts"].items():
+        assert routes[route]["members"] == n
 
 
-def test_certify_speed_rows_match_bench_results_file():
-    """docs/certify.md §8 quotes this release's benchmark results file."""
-    import json
+def test_certify_speed_results_file_same_decisions():
+    """docs/data/bench_certify.json: on every hardest member the route of this release
+    reaches the same decision as the earlier route run next to it."""
+    from rtverify.report._docs import load_results_file
 
-    d = json.loads((DATA / "bench_certify.json").read_text())
-    text = (ROOT / "docs" / "certify.md").read_text()
-    names = ("hinf_lag_cover", "hinf_nominal_lag", "h2_lag_cover")
-    cold = " / ".join(f"{d[f'cold_s_{n}']:.0f}" for n in names)
-    hinted = " / ".join(f"{d[f'hinted_s_{n}']:.0f}" for n in names)
-    assert f"{cold} s at load" in text and f"{hinted} s at load" in text
-    assert all(d[f"cold_status_{n}"] == "certified" for n in names)
-    assert all(d[f"hinted_route_{n}"] == "sdpa_gmp" for n in names)     # "no gain"
-    assert f"{d['lmi_clarabel_s_pd']:.1f} s PD" in text
-
-
+    d = load_results_file(DATA / "bench_certify.json")
+    assert d["hard"]
+    for r in d["hard"]:
+        assert r["now"]["status"] == r["earlier"]["status"], r
+    assert d["refute"]["n_members"] == sum(d["refute"]["robust_status_counts"].values())
 def test_floquet_column_agrees_with_the_limit_command():
     """The table's batched Floquet column (one batch for all rows, brackets from the analytic
     limit) against `omega0_limit_floquet`, the route of the `limit` command (its own bracket),

@@ -1366,3 +1366,116 @@ def _bench_reproduce_readme(res: dict) -> str:
     c, w = res["cold"], res.get("warm")
     return (f"{c['total_s']:.0f} s cold ({c['cpu_s']:.0f} s CPU, load average "
             f"{c['load_avg_1min_start']:.0f})" + (f", {w['total_s']:.0f} s warm" if w else ""))
+
+
+# ------------------------------------------------- refutation: cold run, routes, certificate speed
+_REFUTE_COLD = "docs/data/refute_cold_run.json"
+_BENCH_CERTIFY = "docs/data/bench_certify.json"
+_REFUTE_MEMBERS = "paper/refute/refute_members.csv"
+
+
+def _load_pair(res: dict) -> str:
+    a, b = res.get("load_average_start"), res.get("load_average_end")
+    return f"load average {a[0]:.1f} at the start, {b[0]:.1f} at the end"
+
+
+@fragment("refute-cold", _REFUTE_COLD)
+def _refute_cold(res: dict) -> str:
+    return (f"{res['n_members']} designs; {res['wall_s']:.0f} s cold on {res['nproc']} cores "
+            f"with `--jobs {res['jobs']}` ({_load_pair(res)}; {res['cpu_s']:.0f} s CPU; of the "
+            f"wall time {res['stages_s']['design']:.0f} s designs, "
+            f"{res['stages_s']['certify']:.0f} s certificates, "
+            f"{res['stages_s']['simulate'] + res['stages_s']['convergence']:.0f} s simulations)")
+
+
+def _route_list(groups: dict) -> str:
+    return "; ".join(f"{g}: {v['members']} members, {v['sum_s']:.0f} s (median "
+                     f"{v['median_s']:.1f} s, max {v['max_s']:.1f} s)"
+                     for g, v in sorted(groups.items(), key=lambda kv: -kv[1]["sum_s"]))
+
+
+@fragment("refute-cold-routes", _REFUTE_COLD)
+def _refute_cold_routes(res: dict) -> str:
+    same = ("the tables equal the previously committed ones apart from the route column"
+            if res["identical_except_routes"] else
+            "besides the route column the tables differ from the previously committed ones in: "
+            + "; ".join(res["differences"][:5]))
+    return (f"time per certificate in its worker, by the route that decided it: "
+            f"{_route_list(res['certificate_s_by_route'])}; total "
+            f"{res['certificate_s_total']:.0f} s; {same} "
+            f"({len(res['route_changes'])} of the members certified by another route than before)")
+
+
+def _counts(rows, col, where=lambda r: True) -> dict:
+    out: dict = {}
+    for r in rows:
+        if where(r):
+            k = r.get(col)
+            k = "" if k is None or (isinstance(k, float) and math.isnan(k)) else str(k)
+            out[k] = out.get(k, 0) + 1
+    return out
+
+
+def _fmt_counts(c: dict) -> str:
+    return ", ".join(f"{n} `{k}`" for k, n in sorted(c.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+@fragment("refute-routes", _REFUTE_MEMBERS)
+def _refute_routes(res: dict) -> str:
+    rows = res["rows"]
+    cert = _counts(rows, "lmi_route", lambda r: r["robust_status"] == "certified")
+    hh = _counts(rows, "lmi_route", lambda r: r["robust_status"] == "certified"
+                 and r["family"] in ("hinf", "h2"))
+    st = _counts(rows, "robust_status")
+    return (f"{st.get('certified', 0)} `certified` ({_fmt_counts(cert)}; of them the "
+            f"{sum(hh.values())} H∞/H2 members: {_fmt_counts(hh)}), "
+            f"{st.get('unstable', 0)} `unstable`, {st.get('not_certified', 0)} `not_certified`")
+
+
+@fragment("certify-speed-hard", _BENCH_CERTIFY)
+def _certify_speed_hard(res: dict) -> str:
+    lines = ["| member | order | earlier route: CPU s (route) | this release: CPU s (route) | "
+             "decision |", "|---|---:|---:|---:|---|"]
+    for r in res["hard"]:
+        e, n = r["earlier"], r["now"]
+        same = n["status"] if n["status"] == e["status"] else f"{e['status']} → {n['status']}"
+        lines.append(f"| `{r['member']}` | {r['order']} | {e['cpu_s']:.1f} (`{e['route']}`) | "
+                     f"{n['cpu_s']:.1f} (`{n['route']}`) | {same} |")
+    lines.append(f"\n(both routes run one after the other in one process, "
+                 f"{_load_pair(res)})")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("certify-speed-refute", _BENCH_CERTIFY)
+def _certify_speed_refute(res: dict) -> str:
+    r = res["refute"]
+    earlier = "; ".join(f"{k}: {v:.0f} s" for k, v in r["earlier_cold_s"].items())
+    return (f"{r['wall_s']:.0f} s wall, {r['cpu_s']:.0f} s CPU with `--jobs {r['jobs']}` on "
+            f"{r['nproc']} cores ({_load_pair(r)}); earlier: {earlier}")
+
+
+@fragment("certify-speed-clarabel", _BENCH_CERTIFY)
+def _certify_speed_clarabel(res: dict) -> str:
+    return (f"{res['lmi_clarabel_s_pd']:.2f} s PD, {res['lmi_clarabel_s_hinf']:.2f} s H∞, "
+            f"{res['lmi_clarabel_s_h2']:.2f} s H2 (paper designs at ω0 = 400 rad/s, median; "
+            f"{_load_pair(res)})")
+
+
+@fragment("certify-speed-margin-float", _BENCH_CERTIFY)
+def _certify_speed_margin_float(res: dict) -> str:
+    return ", ".join(f"{res[f'margin_float_ms_{k}']:.1f} ms {n}"
+                     for k, n in (("pd", "PD"), ("hinf", "H∞"), ("h2", "H2")))
+
+
+@fragment("certify-speed-margin-certified", _BENCH_CERTIFY)
+def _certify_speed_margin_certified(res: dict) -> str:
+    return ", ".join(f"{res[f'margin_certified_ms_{k}']:.0f} ms {n}"
+                     for k, n in (("pd", "PD"), ("hinf", "H∞"), ("h2", "H2")))
+
+
+@fragment("refute-cold-target", _REFUTE_COLD)
+def _refute_cold_target(res: dict) -> str:
+    t = res["target_s"]
+    earlier = "; ".join(f"{k}: {v:.0f} s" for k, v in res["earlier_cold_s"].items())
+    return (f"the {t:.0f} s target on {res['nproc']} idle cores is "
+            f"{'reached' if res['wall_s'] <= t else 'not reached'} (earlier: {earlier})")
