@@ -157,7 +157,7 @@ def compare_with_paper(out: Path) -> dict:
             decided += [f"{f.name}: {m}" for m in diff_frames(a.drop(columns=rc),
                                                              b.drop(columns=rc, errors="ignore"),
                                                              0.0)]
-            for c in rc:
+            for c in rc if f.name == "refute_members.csv" else ():
                 for mid, x, y in zip(a["member_id"], a[c], b[c]):
                     if not (x == y or (pd.isna(x) and pd.isna(y))):
                         routes.append(f"{mid}: {x} -> {y}")

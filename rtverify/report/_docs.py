@@ -1403,7 +1403,8 @@ def _refute_cold_routes(res: dict) -> str:
     return (f"time per certificate in its worker, by the route that decided it: "
             f"{_route_list(res['certificate_s_by_route'])}; total "
             f"{res['certificate_s_total']:.0f} s; {same} "
-            f"({len(res['route_changes'])} of the members certified by another route than before)")
+            f"({len({c.split(': ')[0] for c in res['route_changes']})} members certified by "
+            "another route than before)")
 
 
 def _counts(rows, col, where=lambda r: True) -> dict:
