@@ -30,7 +30,22 @@ def compute() -> dict:
     a3 = {str(m): alpha3_for(m) for m in (1, 2)}
     return {"omega_b_ratio": r.omega_b_rad_s, "peak": r.peak, "alpha_b": r.alpha_b,
             "omega_b_ratio_first_definition": r1.omega_b_rad_s,
-            "alpha3": a3, "pd_excess": 2.0 / a3["1"], "h2": h2_comparison()}
+            "alpha3": a3, "pd_excess": 2.0 / a3["1"], "h2": h2_comparison(),
+            "loop": loop_constants()}
+
+
+def loop_constants() -> dict:
+    """The frozen normal loop along the circle (docs/certify.md §1): the range of
+    κ = K_e/m_n (1/s²) and of the effective normal mass m_n (kg), and the ideal-PD limit
+    1/τ + √(1/τ² + κ) (rad/s) at τ_m = 1/400 s at both ends."""
+    from rtverify.certify import kappa_range, pd_omega0_limit_closed_form
+    from rtverify.model import StudyParams
+
+    k_e = StudyParams().environment.stiffness_N_per_m
+    k0, k1 = kappa_range()
+    return {"kappa_min": k0, "kappa_max": k1, "m_n_max_kg": k_e / k0, "m_n_min_kg": k_e / k1,
+            "ideal_pd_limit_400_worst": pd_omega0_limit_closed_form(1 / 400, k0),
+            "ideal_pd_limit_400_best": pd_omega0_limit_closed_form(1 / 400, k1)}
 
 
 def h2_comparison() -> dict:

@@ -136,3 +136,10 @@ def test_design_constants_recomputed_and_closed_forms():
     assert sh["gamma_1e3_vs_d11_dropped"] < sh["gamma_1e2_vs_d11_dropped"] < 0.01
     assert sh["w1_strictly_proper_vs_d11_dropped"][1] > 0.01
     assert sh["w1_strictly_proper_cost"] <= sh["gamma_1e3_cost_w1_strictly_proper"]
+    # the frozen loop along the circle: recomputed, and the ideal-PD closed form at its ends
+    sl, fl = stored["loop"], fresh["loop"]
+    for k, v in sl.items():
+        assert math.isclose(fl[k], v, rel_tol=1e-9), k
+    for end, kappa in (("worst", sl["kappa_min"]), ("best", sl["kappa_max"])):
+        assert math.isclose(sl[f"ideal_pd_limit_400_{end}"], 400 + math.sqrt(400**2 + kappa),
+                            rel_tol=1e-9)

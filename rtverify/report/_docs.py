@@ -1366,3 +1366,29 @@ def _bench_reproduce_readme(res: dict) -> str:
     c, w = res["cold"], res.get("warm")
     return (f"{c['total_s']:.0f} s cold ({c['cpu_s']:.0f} s CPU, load average "
             f"{c['load_avg_1min_start']:.0f})" + (f", {w['total_s']:.0f} s warm" if w else ""))
+
+
+# ------------------------------------------------------------ the frozen loop along the circle
+@fragment("m-n-range", _DCONST)
+def _m_n_range(res: dict) -> str:
+    lo = res["loop"]
+    return f"{lo['m_n_min_kg']:.2f} to {lo['m_n_max_kg']:.1f} kg"
+
+
+@fragment("m-n-range-readme", _DCONST)
+def _m_n_range_readme(res: dict) -> str:
+    lo = res["loop"]
+    return f"{lo['m_n_min_kg']:.1f} to {lo['m_n_max_kg']:.0f} kg"
+
+
+@fragment("worst-configuration", _DCONST)
+def _worst_configuration(res: dict) -> str:
+    lo = res["loop"]
+    return f"m_n = {lo['m_n_max_kg']:.0f} kg (κ_min = {_sci(lo['kappa_min'])} s⁻²)"
+
+
+@fragment("frozen-limit-range", _DCONST)
+def _frozen_limit_range(res: dict) -> str:
+    lo = res["loop"]
+    return (f"{lo['ideal_pd_limit_400_worst']:.0f} rad/s (m_n = {lo['m_n_max_kg']:.0f} kg) to "
+            f"{lo['ideal_pd_limit_400_best']:.0f} rad/s\n  (m_n = {lo['m_n_min_kg']:.1f} kg)")
