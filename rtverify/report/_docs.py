@@ -44,8 +44,9 @@ class Fragment:
     ----------
     name : str
         Marker name (``<!-- name -->``).
-    data : str
-        Results file, relative to the repository root.
+    data : str or None
+        Results file, relative to the repository root; None for a fragment rendered from
+        the code itself (a constant or default of the current code, which cannot go stale).
     render : callable
         ``render(results: dict) -> str``, the Markdown between the markers. A fragment whose
         text starts with a newline is a block (table, list); its lines are indented like the
@@ -53,7 +54,7 @@ class Fragment:
     """
 
     name: str
-    data: str
+    data: str | None
     render: Callable[[dict], str]
 
 
@@ -177,7 +178,8 @@ def load_results_file(path) -> dict:
 def stale_results_files(root: Path = ROOT) -> list[str]:
     """Results files of the registered fragments whose code version is not the current one."""
     out = []
-    for data in sorted({f.data for f in FRAGMENTS.values() if f.data.endswith(".json")}):
+    for data in sorted({f.data for f in FRAGMENTS.values()
+                        if f.data is not None and f.data.endswith(".json")}):
         if not (root / data).is_file():
             out.append(f"{data} is missing; run the script that writes it (see its fragment "
                        "in rtverify/report/_docs.py)")
@@ -198,7 +200,7 @@ def render_fragment(name: str, root: Path = ROOT, *, results: dict | None = None
         raise ValueError(f"`name` must be a registered fragment, got {name!r} "
                          f"(registered: {', '.join(sorted(FRAGMENTS))})") from None
     if results is None:
-        results = load_results_file(root / frag.data)
+        results = {} if frag.data is None else load_results_file(root / frag.data)
     return frag.render(results)
 
 
@@ -1392,3 +1394,42 @@ def _frozen_limit_range(res: dict) -> str:
     lo = res["loop"]
     return (f"{lo['ideal_pd_limit_400_worst']:.0f} rad/s (m_n = {lo['m_n_max_kg']:.0f} kg) to "
             f"{lo['ideal_pd_limit_400_best']:.0f} rad/s\n  (m_n = {lo['m_n_min_kg']:.1f} kg)")
+
+
+# -------------------------------------------------- constants and defaults of the code itself
+def _sci1(x: float) -> str:
+    """a·10ⁿ with the mantissa's trailing zeros dropped (5·10⁷, 2·10⁻⁴), 10ⁿ for a = 1."""
+    e = int(math.floor(math.log10(abs(x)) + 1e-12))
+    m = x / 10**e
+    sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return f"10{sup}" if math.isclose(m, 1.0) else f"{m:.3g}·10{sup}"
+
+
+@fragment("sim-divergence-thresholds", None)
+def _sim_divergence_thresholds(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    o = SimulationOptions()
+    return (f"|tangential error| > {100 * o.max_position_error_m:g} cm, |force error| > "
+            f"{_sci1(o.max_force_error_N)} N")
+
+
+@fragment("sim-max-steps", None)
+def _sim_max_steps(res: dict) -> str:
+    from rtverify.simulate._simulate import MAX_STEPS
+
+    return f"{_sci1(MAX_STEPS)} steps"
+
+
+@fragment("sim-settle", None)
+def _sim_settle(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    return f"{_sci1(SimulationOptions().settle_N)} N"
+
+
+@fragment("sim-default-dt", None)
+def _sim_default_dt(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    return f"{_sci1(SimulationOptions().dt_s)} s"
