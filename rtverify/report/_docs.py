@@ -676,6 +676,7 @@ NOT_A_RESULT = (
     (r"[A-Za-zα-ωΑ-Ω_∞]+\d+", "part of a name (ω0, θ2, W2, H2, m1, x1)"),
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
+    (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
 )
 _NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
 
@@ -1433,3 +1434,10 @@ def _sim_default_dt(res: dict) -> str:
     from rtverify.simulate import SimulationOptions
 
     return f"{_sci1(SimulationOptions().dt_s)} s"
+
+
+@fragment("pd-delta-default", None)
+def _pd_delta_default(res: dict) -> str:
+    from rtverify.design import DEFAULT_DELTA_FACTOR
+
+    return f"{_sci1(DEFAULT_DELTA_FACTOR)} ω0"
