@@ -665,7 +665,7 @@ NOT_A_RESULT = (
      "a reference to a section, figure, table, equation or list item"),
     (r"^\s*(?:#+\s*)?\d+(?:\.\d+)*\.\s", "the number of a heading or of a list item"),
     (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
-    (r"(?<=[A-Z][a-z]) (?:19|20)\d\d\b", "the year of a cited publication"),
+    (r"\b[A-Z][a-zà-ÿ]+,? (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
     (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
     (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
@@ -673,7 +673,7 @@ NOT_A_RESULT = (
      r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
      "an input: the value of a parameter at which something is evaluated"),
     (r"\b1/\d{3}\b", "a drive time constant τ_m = 1/800 … 1/200 s (an input of the paper)"),
-    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+", "part of a name (ω0, θ2, W2, H2, m1, x1)"),
+    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+|\b[A-Z]+-\d+\b", "part of a name (ω0, θ2, W2, H2, m1, x1, SHA-256)"),
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
     (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
