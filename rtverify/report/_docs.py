@@ -1441,3 +1441,21 @@ def _pd_delta_default(res: dict) -> str:
     from rtverify.design import DEFAULT_DELTA_FACTOR
 
     return f"{_sci1(DEFAULT_DELTA_FACTOR)} ω0"
+
+
+@fragment("bench-lmi-sb10fd", _BLMI)
+def _bench_lmi_sb10fd(res: dict) -> str:
+    """What the sb10fd controller at our γ does, per run: stable, and whether its verified
+    closed-loop norm exceeds that γ."""
+    parts = []
+    for k, name in zip(_LMI_RUNS, ("1e−2", "1e−4")):
+        r = _lmi_row(res[k]["rows"], "slycot sb10fd at our γ")
+        if r is None or "error" in r:
+            parts.append(f"at ε = {name} it gives no controller")
+        elif not r["stable"]:
+            parts.append(f"at ε = {name} its closed loop is unstable")
+        else:
+            over = r["verified_norm"] > r["gamma"] * (1 + 1e-9)
+            parts.append(f"at ε = {name} it is stable with a closed-loop norm "
+                         + ("above" if over else "within") + " that γ")
+    return "A `sb10fd` controller at our γ: " + "; ".join(parts)
