@@ -1459,3 +1459,51 @@ def _bench_lmi_sb10fd(res: dict) -> str:
             parts.append(f"at ε = {name} it is stable with a closed-loop norm "
                          + ("above" if over else "within") + " that γ")
     return "A `sb10fd` controller at our γ: " + "; ".join(parts)
+
+
+# ------------------------------------------- ε and W2: the numbers of design.md's verdict
+def _sens_rows(res, param, value):
+    return [r for r in res["rows"] if r["varied"] == param and r.get("bands")
+            and math.isclose(r["value_rel"], value)]
+
+
+@fragment("eps-phase-decade", _SENS)
+def _eps_phase_decade(res: dict) -> str:
+    ph = eps_w2_summary(res)["eps_rel"]["band_phase_deg"][1]
+    return f"≈ {ph:.0f}°"
+
+
+@fragment("error-frequency", _SENS)
+def _error_frequency(res: dict) -> str:
+    return (f"≈ {2 * math.pi / res['omega0_rad_s']:.3f} ω0 for k = 1 at ω0 = "
+            f"{res['omega0_rad_s']:.0f} rad/s")
+
+
+@fragment("eps-rms-decade", _SENS)
+def _eps_rms_decade(res: dict) -> str:
+    r = eps_w2_summary(res)["eps_rel"]["rms_force_pct"]
+    th = [f"{t:g}" for t in res["theta2s_kg_m"]]
+    return (f"by up to {r[th[-1]]:.1f} % per decade at θ2 = {th[-1]} and {r[th[0]]:.2f} % at "
+            f"θ2 = {th[0]}")
+
+
+@fragment("w2-rms-decade", _SENS)
+def _w2_rms_decade(res: dict) -> str:
+    return f"≈ {max(eps_w2_summary(res)['w2_rel']['rms_force_pct'].values()):.1f} %"
+
+
+@fragment("sens-large-rows", _SENS)
+def _sens_large_rows(res: dict) -> str:
+    rows = _sens_rows(res, "eps_rel", 1e-2) + _sens_rows(res, "w2_rel", 1e-2)
+    rho = max(abs(r["rho_change_pct"]) for r in rows)
+    f = [abs(r[f"theta2_{t:g}"]["rms_force_change_pct"]) for r in rows
+         for t in res["theta2s_kg_m"] if r[f"theta2_{t:g}"]["rms_force_change_pct"] is not None]
+    return f"ρ* by up to {rho:.1f} % and the force error by {min(f):.0f}–{max(f):.0f} %"
+
+
+@fragment("eps-below-default", _SENS)
+def _eps_below_default(res: dict) -> str:
+    th = f"{res['theta2s_kg_m'][-1]:g}"
+    d = max(abs(r[f"theta2_{th}"]["rms_force_change_pct"])
+            for r in _sens_rows(res, "eps_rel", 0.1 * res["defaults"]["eps_rel"]))
+    return f"≈ {d:.1f} % (θ2 = {th})"
