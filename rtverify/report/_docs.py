@@ -44,8 +44,9 @@ class Fragment:
     ----------
     name : str
         Marker name (``<!-- name -->``).
-    data : str
-        Results file, relative to the repository root.
+    data : str or None
+        Results file, relative to the repository root; None for a fragment rendered from
+        the code itself (a constant or default of the current code, which cannot go stale).
     render : callable
         ``render(results: dict) -> str``, the Markdown between the markers. A fragment whose
         text starts with a newline is a block (table, list); its lines are indented like the
@@ -53,7 +54,7 @@ class Fragment:
     """
 
     name: str
-    data: str
+    data: str | None
     render: Callable[[dict], str]
 
 
@@ -177,7 +178,8 @@ def load_results_file(path) -> dict:
 def stale_results_files(root: Path = ROOT) -> list[str]:
     """Results files of the registered fragments whose code version is not the current one."""
     out = []
-    for data in sorted({f.data for f in FRAGMENTS.values() if f.data.endswith(".json")}):
+    for data in sorted({f.data for f in FRAGMENTS.values()
+                        if f.data is not None and f.data.endswith(".json")}):
         if not (root / data).is_file():
             out.append(f"{data} is missing; run the script that writes it (see its fragment "
                        "in rtverify/report/_docs.py)")
@@ -198,7 +200,7 @@ def render_fragment(name: str, root: Path = ROOT, *, results: dict | None = None
         raise ValueError(f"`name` must be a registered fragment, got {name!r} "
                          f"(registered: {', '.join(sorted(FRAGMENTS))})") from None
     if results is None:
-        results = load_results_file(root / frag.data)
+        results = {} if frag.data is None else load_results_file(root / frag.data)
     return frag.render(results)
 
 
@@ -663,7 +665,7 @@ NOT_A_RESULT = (
      "a reference to a section, figure, table, equation or list item"),
     (r"^\s*(?:#+\s*)?\d+(?:\.\d+)*\.\s", "the number of a heading or of a list item"),
     (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
-    (r"(?<=[A-Z][a-z]) (?:19|20)\d\d\b", "the year of a cited publication"),
+    (r"\b[A-Z][a-zà-ÿ]+,? (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
     (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
     (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
@@ -671,9 +673,10 @@ NOT_A_RESULT = (
      r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
      "an input: the value of a parameter at which something is evaluated"),
     (r"\b1/\d{3}\b", "a drive time constant τ_m = 1/800 … 1/200 s (an input of the paper)"),
-    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+", "part of a name (ω0, θ2, W2, H2, m1, x1)"),
+    (r"[A-Za-zα-ωΑ-Ω_∞]+\d+|\b[A-Z]+-\d+\b", "part of a name (ω0, θ2, W2, H2, m1, x1, SHA-256)"),
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
+    (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
 )
 _NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
 
@@ -1480,3 +1483,141 @@ def _refute_cold_target(res: dict) -> str:
     earlier = "; ".join(f"{k}: {v:.0f} s" for k, v in res["earlier_cold_s"].items())
     return (f"the {t:.0f} s target on {res['nproc']} idle cores is "
             f"{'reached' if res['wall_s'] <= t else 'not reached'} (earlier: {earlier})")
+
+
+# ------------------------------------------------------------ the frozen loop along the circle
+@fragment("m-n-range", _DCONST)
+def _m_n_range(res: dict) -> str:
+    lo = res["loop"]
+    return f"{lo['m_n_min_kg']:.2f} to {lo['m_n_max_kg']:.1f} kg"
+
+
+@fragment("m-n-range-readme", _DCONST)
+def _m_n_range_readme(res: dict) -> str:
+    lo = res["loop"]
+    return f"{lo['m_n_min_kg']:.1f} to {lo['m_n_max_kg']:.0f} kg"
+
+
+@fragment("worst-configuration", _DCONST)
+def _worst_configuration(res: dict) -> str:
+    lo = res["loop"]
+    return f"m_n = {lo['m_n_max_kg']:.0f} kg (κ_min = {_sci(lo['kappa_min'])} s⁻²)"
+
+
+@fragment("frozen-limit-range", _DCONST)
+def _frozen_limit_range(res: dict) -> str:
+    lo = res["loop"]
+    return (f"{lo['ideal_pd_limit_400_worst']:.0f} rad/s (m_n = {lo['m_n_max_kg']:.0f} kg) to "
+            f"{lo['ideal_pd_limit_400_best']:.0f} rad/s\n  (m_n = {lo['m_n_min_kg']:.1f} kg)")
+
+
+# -------------------------------------------------- constants and defaults of the code itself
+def _sci1(x: float) -> str:
+    """a·10ⁿ with the mantissa's trailing zeros dropped (5·10⁷, 2·10⁻⁴), 10ⁿ for a = 1."""
+    e = int(math.floor(math.log10(abs(x)) + 1e-12))
+    m = x / 10**e
+    sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return f"10{sup}" if math.isclose(m, 1.0) else f"{m:.3g}·10{sup}"
+
+
+@fragment("sim-divergence-thresholds", None)
+def _sim_divergence_thresholds(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    o = SimulationOptions()
+    return (f"|tangential error| > {100 * o.max_position_error_m:g} cm, |force error| > "
+            f"{_sci1(o.max_force_error_N)} N")
+
+
+@fragment("sim-max-steps", None)
+def _sim_max_steps(res: dict) -> str:
+    from rtverify.simulate._simulate import MAX_STEPS
+
+    return f"{_sci1(MAX_STEPS)} steps"
+
+
+@fragment("sim-settle", None)
+def _sim_settle(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    return f"{_sci1(SimulationOptions().settle_N)} N"
+
+
+@fragment("sim-default-dt", None)
+def _sim_default_dt(res: dict) -> str:
+    from rtverify.simulate import SimulationOptions
+
+    return f"{_sci1(SimulationOptions().dt_s)} s"
+
+
+@fragment("pd-delta-default", None)
+def _pd_delta_default(res: dict) -> str:
+    from rtverify.design import DEFAULT_DELTA_FACTOR
+
+    return f"{_sci1(DEFAULT_DELTA_FACTOR)} ω0"
+
+
+@fragment("bench-lmi-sb10fd", _BLMI)
+def _bench_lmi_sb10fd(res: dict) -> str:
+    """What the sb10fd controller at our γ does, per run: stable, and whether its verified
+    closed-loop norm exceeds that γ."""
+    parts = []
+    for k, name in zip(_LMI_RUNS, ("1e−2", "1e−4")):
+        r = _lmi_row(res[k]["rows"], "slycot sb10fd at our γ")
+        if r is None or "error" in r:
+            parts.append(f"at ε = {name} it gives no controller")
+        elif not r["stable"]:
+            parts.append(f"at ε = {name} its closed loop is unstable")
+        else:
+            over = r["verified_norm"] > r["gamma"] * (1 + 1e-9)
+            parts.append(f"at ε = {name} it is stable with a closed-loop norm "
+                         + ("above" if over else "within") + " that γ")
+    return "A `sb10fd` controller at our γ: " + "; ".join(parts)
+
+
+# ------------------------------------------- ε and W2: the numbers of design.md's verdict
+def _sens_rows(res, param, value):
+    return [r for r in res["rows"] if r["varied"] == param and r.get("bands")
+            and math.isclose(r["value_rel"], value)]
+
+
+@fragment("eps-phase-decade", _SENS)
+def _eps_phase_decade(res: dict) -> str:
+    ph = eps_w2_summary(res)["eps_rel"]["band_phase_deg"][1]
+    return f"≈ {ph:.0f}°"
+
+
+@fragment("error-frequency", _SENS)
+def _error_frequency(res: dict) -> str:
+    return (f"≈ {2 * math.pi / res['omega0_rad_s']:.3f} ω0 for k = 1 at ω0 = "
+            f"{res['omega0_rad_s']:.0f} rad/s")
+
+
+@fragment("eps-rms-decade", _SENS)
+def _eps_rms_decade(res: dict) -> str:
+    r = eps_w2_summary(res)["eps_rel"]["rms_force_pct"]
+    th = [f"{t:g}" for t in res["theta2s_kg_m"]]
+    return (f"by up to {r[th[-1]]:.1f} % per decade at θ2 = {th[-1]} and {r[th[0]]:.2f} % at "
+            f"θ2 = {th[0]}")
+
+
+@fragment("w2-rms-decade", _SENS)
+def _w2_rms_decade(res: dict) -> str:
+    return f"≈ {max(eps_w2_summary(res)['w2_rel']['rms_force_pct'].values()):.1f} %"
+
+
+@fragment("sens-large-rows", _SENS)
+def _sens_large_rows(res: dict) -> str:
+    rows = _sens_rows(res, "eps_rel", 1e-2) + _sens_rows(res, "w2_rel", 1e-2)
+    rho = max(abs(r["rho_change_pct"]) for r in rows)
+    f = [abs(r[f"theta2_{t:g}"]["rms_force_change_pct"]) for r in rows
+         for t in res["theta2s_kg_m"] if r[f"theta2_{t:g}"]["rms_force_change_pct"] is not None]
+    return f"ρ* by up to {rho:.1f} % and the force error by {min(f):.0f}–{max(f):.0f} %"
+
+
+@fragment("eps-below-default", _SENS)
+def _eps_below_default(res: dict) -> str:
+    th = f"{res['theta2s_kg_m'][-1]:g}"
+    d = max(abs(r[f"theta2_{th}"]["rms_force_change_pct"])
+            for r in _sens_rows(res, "eps_rel", 0.1 * res["defaults"]["eps_rel"]))
+    return f"≈ {d:.1f} % (θ2 = {th})"
