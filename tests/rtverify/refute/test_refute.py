@@ -216,3 +216,21 @@ def test_certificate_chains_group_neighbours():
     assert _certificate_chains(todo, 3) == [[2, 5], [4], [0, 1, 3], [6]]
     one = _certificate_chains(todo, 1)
     assert sorted(i for c in one for i in c) == list(range(7)) and all(len(c) == 1 for c in one)
+
+
+@pytest.mark.slow
+def test_parallel_designs_equal_the_sequential_ones(tmp_path):
+    """With two workers the registered candidates are designed one per task; the members
+    (controllers, edge bisections, order) equal those of one process, and a second run is
+    served from the cache the workers' rows were written to."""
+    from rtverify.refute import run_refutation
+
+    kw = dict(candidates=["pd", "hinf_nominal_lag"], tau_grid_s=GRID, sim_options=SHORT,
+              lmi=False, convergence_check=False, progress=False)
+    one = run_refutation(tmp_path / "one", jobs=1, **kw)
+    two = run_refutation(tmp_path / "two", jobs=2, **kw)
+    again = run_refutation(tmp_path / "two", jobs=2, **kw)
+    cols = [c for c in one.members.columns if c != "design_s"]
+    pd.testing.assert_frame_equal(one.members[cols], two.members[cols])
+    pd.testing.assert_frame_equal(one.members[cols], again.members[cols])
+    assert two.summary["cache"]["misses"] > 0 and again.summary["cache"]["misses"] == 0
