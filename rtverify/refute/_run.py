@@ -302,27 +302,62 @@ def _certify(c: ForceController, kappa, rate, tau_lo, tau_hi, Ke, cache, salt,
 
 
 # ============================================================================ simulation
+def _conditions_of(cond):
+    """``EvaluationConditions`` from None, a dict of its fields or an instance."""
+    from rtverify.model import EvaluationConditions
+
+    if cond is None or isinstance(cond, EvaluationConditions):
+        return EvaluationConditions() if cond is None else cond
+    kw = {k: v for k, v in dict(cond).items() if k != "noise_period_s"}
+    if kw.get("torque_limit") is not None:
+        kw["torque_limit"] = tuple(math.inf if v is None else float(v)
+                                   for v in kw["torque_limit"])
+    return EvaluationConditions(**kw)
+
+
 def _sim_chunk(item, params, opt_kw):
-    """Worker: simulate a list of (controller row, τ_m) as one batch."""
+    """Worker: simulate a list of (controller row, τ_m[, conditions dict]) as one batch."""
     from rtverify.simulate import Scenario, SimulationOptions, simulate
 
-    scen = [Scenario(_fc_from_row(cr), tau, label=str(i)) for i, (cr, tau) in enumerate(item)]
+    scen = [Scenario(_fc_from_row(x[0]), x[1], label=str(i),
+                     conditions=_conditions_of(x[2] if len(x) > 2 else None))
+            for i, x in enumerate(item)]
     res = simulate(scen, params, SimulationOptions(**opt_kw))
     return [res.row(i) for i in range(len(scen))]
 
 
-def _simulate_all(jobs_list, params, opt_kw, cache, salt, jobs, progress, desc):
-    """Rows for (controller, τ) pairs, through the cache; chunked over ``jobs`` workers."""
-    keys = [_key("sim", {"ctrl": controller_key(c), "tau": _f(t), "opt": opt_kw,
-                         "params": repr(params)}, salt) for c, t in jobs_list]
+def sim_key(c: ForceController, tau_m_s: float, opt_kw: dict, params, salt: str,
+            conditions=None) -> str:
+    """Cache key of one simulation row: controller bits, τ_m, options, parameters, salt and,
+    unless they are the paper's (``EvaluationConditions()``), the evaluation conditions
+    (every field, ``as_dict()``), so a row is never reused across conditions."""
+    payload = {"ctrl": controller_key(c), "tau": _f(tau_m_s), "opt": opt_kw,
+               "params": repr(params)}
+    cond = _conditions_of(conditions)
+    if not cond.is_default:
+        payload["cond"] = cond.as_dict()
+    return _key("sim", payload, salt)
+
+
+def _simulate_all(jobs_list, params, opt_kw, cache, salt, jobs, progress, desc,
+                  scheduler=None):
+    """Rows for (controller, τ[, conditions]) tuples, through the cache; chunked over
+    ``jobs`` local workers or the Dask ``scheduler``."""
+    keys = [sim_key(x[0], x[1], opt_kw, params, salt, x[2] if len(x) > 2 else None)
+            for x in jobs_list]
     out: dict[str, dict] = {}
     todo = []
-    for k, (c, t) in zip(keys, jobs_list):
+    queued = set()
+    for k, x in zip(keys, jobs_list):
         r = cache.get(k)
         if r is not None:
             out[k] = r
-        elif k not in {kk for kk, _ in todo}:
-            todo.append((k, (_fc_to_row(c), float(t))))
+        elif k not in queued:
+            queued.add(k)
+            item = (_fc_to_row(x[0]), float(x[1]))
+            if len(x) > 2 and not _conditions_of(x[2]).is_default:
+                item += (_conditions_of(x[2]).as_dict(),)
+            todo.append((k, item))
     if todo:
         from rtverify.study._executors import map_unordered
 
@@ -330,7 +365,7 @@ def _simulate_all(jobs_list, params, opt_kw, cache, salt, jobs, progress, desc):
         chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
         bar = _bar(len(todo), desc, progress)
         for idx, rows in map_unordered(_sim_chunk, [[x for _, x in ch] for ch in chunks],
-                                       args=(params, opt_kw), jobs=jobs):
+                                       args=(params, opt_kw), jobs=jobs, scheduler=scheduler):
             for (k, _), r in zip(chunks[idx], rows):
                 r = {kk: v for kk, v in r.items() if kk != "label"}
                 cache.put(k, r)
