@@ -11,7 +11,14 @@ Writes into ``--out`` (default ``results/refute``): ``refute_ranking.csv`` (atom
 (summary and CSV tables) into ``paper/refute/``, from which ``rtverify reproduce`` renders the
 report's refutation section, and the table into ``paper/refute_table.tex``.
 
+With ``--config experiments/configs/realistic.toml`` it runs the realistic scenario instead
+(``rtverify.pipeline.refute_realistic``; ``--scheduler`` for a Dask cluster) into ``--out``
+(default ``results/refute_NAME``), prints the CPU seconds of this process and its workers and
+the load average next to the wall time, and with ``--paper`` copies its tables, summary and
+figures to ``paper/refute_realistic/``.
+
 Usage: python experiments/refute.py [--out DIR] [--jobs N] [--candidates a,b] [--json]
+       python experiments/refute.py --config experiments/configs/realistic.toml [--paper]
 """
 
 from __future__ import annotations
@@ -33,10 +40,14 @@ def main(argv=None) -> int:
     ap.add_argument("--paper", action="store_true",
                     help="copy the results to paper/refute/ and the table to paper/")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    ap.add_argument("--config", default=None, help="a realistic-scenario TOML file")
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (with --config)")
     args = ap.parse_args(argv)
     if args.jobs is not None and args.jobs < 1:
         print("argument --jobs: must be >= 1", file=sys.stderr)
         return 2
+    if args.config is not None:
+        return _realistic(args)
     from rtverify.pipeline import refute
 
     cands = None if args.candidates is None else [c for c in args.candidates.split(",") if c]
@@ -66,6 +77,48 @@ def main(argv=None) -> int:
     t = summary["timings_s"]
     print("timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in t.items()),
           f"| cache hits {summary['cache']['hits']}, misses {summary['cache']['misses']}")
+    return 0
+
+
+def _realistic(args) -> int:
+    import os
+    import resource
+    import time
+
+    from rtverify.pipeline import refute_realistic
+    from rtverify.refute import load_realistic_config
+    from rtverify.study import ConfigError
+
+    try:
+        cfg = load_realistic_config(args.config)
+    except (ConfigError, OSError) as exc:
+        print(f"argument --config: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out if args.out != "results/refute" else f"results/refute_{cfg.name}")
+    t0 = time.perf_counter()
+    summary = refute_realistic(out, cfg, jobs=args.jobs, scheduler=args.scheduler,
+                               cache=not args.no_cache, progress=not args.json)
+    wall = time.perf_counter() - t0
+    me, ch = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    bench = {"wall_s": wall, "cpu_s": me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime,
+             "load_average_end": list(os.getloadavg()), "jobs": args.jobs,
+             "cores": len(os.sched_getaffinity(0)), "cache": summary["cache"]}
+    (out / "realistic_benchmark.json").write_text(json.dumps(bench, indent=1) + "\n")
+    if args.paper:
+        dst = Path(__file__).resolve().parent.parent / "paper" / "refute_realistic"
+        dst.mkdir(exist_ok=True)
+        for f in sorted(out.iterdir()):
+            if f.is_file() and f.name.startswith("realistic_"):
+                shutil.copyfile(f, dst / f.name)
+    if args.json:
+        print(json.dumps(dict(summary, benchmark=bench), default=str))
+        return 0
+    from rtverify.cli import realistic_summary_lines
+
+    print("\n".join(realistic_summary_lines(summary)))
+    print(f"benchmark: wall {wall:.1f} s, CPU {bench['cpu_s']:.1f} s (this process and its "
+          f"workers), load average at the end {bench['load_average_end'][0]:.2f}, "
+          f"{bench['cores']} cores")
     return 0
 
 

@@ -622,6 +622,13 @@ def cmd_refute(args) -> int:
         raise UsageError("argument command: 'refute' is not yet available") from None
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"argument --jobs: must be >= 1, got {args.jobs}")
+    if args.config is not None:
+        return _refute_config(args)
+    if args.scheduler is not None:
+        raise UsageError("argument --scheduler: only with --config (the realistic scenario's "
+                         "simulations); the paper's refutation runs on local workers")
+    if args.out is None:
+        args.out = "out/refute"
     _check_out_dir(args.out)
     summary = refute(args.out, jobs=args.jobs, progress=not args.json)
     out = Path(args.out).resolve()
@@ -630,6 +637,74 @@ def cmd_refute(args) -> int:
                         for k, v in (summary.get("files") or {}).items()}
     _emit(args, payload, refute_summary_lines(payload))
     return 0
+
+
+def _refute_config(args) -> int:
+    """``refute --config FILE``: the realistic scenario of a TOML configuration."""
+    from rtverify._scheduler import SchedulerError, connect_scheduler
+    from rtverify.pipeline import refute_realistic
+    from rtverify.study import ConfigError
+    from rtverify.refute import load_realistic_config
+
+    try:
+        cfg = load_realistic_config(args.config)
+    except ConfigError as exc:
+        raise UsageError(f"argument --config: {exc}") from None
+    except OSError as exc:
+        raise UsageError(f"argument --config: cannot read {args.config!r}: "
+                         f"{exc.strerror or exc}") from None
+    if args.scheduler is not None:
+        try:
+            connect_scheduler(args.scheduler).close()
+        except SchedulerError as exc:
+            raise UsageError(f"argument --scheduler: {exc}") from None
+    if args.out is None:
+        args.out = f"out/refute_{cfg.name}"
+    _check_out_dir(args.out)
+    summary = refute_realistic(args.out, cfg, jobs=args.jobs, scheduler=args.scheduler,
+                               progress=not args.json,
+                               command=_realistic_command(args))
+    out = Path(args.out).resolve()
+    payload = dict(summary, out_dir=str(out))
+    payload["files"] = {k: (str(out / v) if not k.endswith("error") else v)
+                        for k, v in (summary.get("files") or {}).items()}
+    _emit(args, payload, realistic_summary_lines(payload))
+    return 0
+
+
+def _realistic_command(args) -> str:
+    from rtverify.pipeline._provenance import command_line
+
+    return command_line("refute", {"config": args.config, "out": args.out, "jobs": args.jobs,
+                                   "scheduler": args.scheduler})
+
+
+def realistic_summary_lines(summary: dict) -> list[str]:
+    """Human-readable summary of ``rtverify refute --config``: verdicts and ranking per T_s."""
+    def yes(x):
+        return "n/a" if x is None else ("yes" if x else "no")
+
+    lines = [f"realistic scenario {summary.get('config', {}).get('name', '?')}: "
+             f"{summary.get('n_members', '?')} designs, {summary.get('n_runs', '?')} runs, "
+             f"{_fmt((summary.get('timings_s') or {}).get('total'), '.0f')} s"]
+    for blk in summary.get("per_sample_period") or []:
+        v = blk["verdict"]
+        lines += ["", f"  T_s = 1/{round(1 / blk['sample_period_s'])} s: "
+                      f"{blk['n_qualified']} of {blk['n_members']} qualified; dynamic beats PD: "
+                      f"{yes(v.get('dynamic_beats_pd'))}, H-inf/H2 beat PD: "
+                      f"{yes(v.get('hinf_h2_beats_pd'))}",
+                  f"  {'rank':>4}  {'design':<48} {'RMS force (N)':>13} {'noise gain':>10} "
+                  f"{'Pareto':>6}"]
+        for r in blk["ranking"]:
+            lines.append(f"  {r['rank']:>4}  {r['member_id']:<48} "
+                         f"{_fmt(r['worst_rms_force_N'], '.3f'):>13} "
+                         f"{_fmt(r['noise_gain'], '.1f'):>10} {'*' if r['pareto'] else '':>6}")
+    flips = summary.get("flips") or []
+    lines += ["", f"  verdict flips: {len(flips)} (see realistic_flips.csv)"]
+    c = summary.get("cache") or {}
+    if c:
+        lines.append(f"  cache: {c.get('hits', 0)} hits, {c.get('misses', 0)} misses")
+    return lines
 
 
 def _fmt(x, spec, scale=1.0):
@@ -822,12 +897,19 @@ def build_parser() -> argparse.ArgumentParser:
                                    "LaTeX table and section and the figure under --out "
                                    "(cache in OUT/cache). Takes about 4 minutes cold on 2 "
                                    "cores, seconds from the cache.")
-    f.add_argument("--out", default="out/refute",
-                   help="output directory (default: out/refute; `reproduce --out out` then "
-                        "includes its section)")
+    f.add_argument("--out", default=None,
+                   help="output directory (default: out/refute, or out/refute_NAME with "
+                        "--config; `reproduce --out out` then includes its section)")
     f.add_argument("--jobs", type=int, default=None,
                    help="worker processes for the certificates and simulations (>= 1; "
                         "default: all usable cores)")
+    f.add_argument("--config", default=None, metavar="TOML",
+                   help="run a realistic scenario instead (true stiffness range, sampled "
+                        "control, sensor noise, drive limits), e.g. "
+                        "experiments/configs/realistic.toml")
+    f.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --config: dask.distributed scheduler address (e.g. "
+                        "tcp://host:8786) for the simulations")
     f.add_argument("--json", action="store_true", help=_JSON_HELP)
     f.set_defaults(func=cmd_refute)
     return p

@@ -8,9 +8,9 @@ from typing import Sequence
 from rtverify.model import StudyParams
 from rtverify.pipeline._provenance import command_line, provenance
 from rtverify.refute import TAU_GRID_S, run_refutation
-from rtverify.report import write_refutation
+from rtverify.report import write_realistic, write_refutation
 
-__all__ = ["refute"]
+__all__ = ["refute", "refute_realistic"]
 
 
 def refute(out_dir, *, jobs: int | None = None, candidates=None,
@@ -78,3 +78,51 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     if write:
         summary["files"] = write_refutation(out, result)
     return summary
+
+
+def refute_realistic(out_dir, config, *, jobs: int | None = None, scheduler=None,
+                     params: StudyParams | None = None, cache: bool = True,
+                     progress: bool = True, write: bool = True,
+                     command: str | None = None) -> dict:
+    """Run the realistic refutation scenario (:func:`rtverify.refute.run_realistic`) and write
+    its outputs.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output directory: the ``realistic_*.csv`` tables, ``realistic_summary.json``, the
+        figures and ``realistic_section.tex``; the cache in ``cache/`` (resumable).
+    config : RealisticConfig or path-like
+        The scenario, or its TOML file (``experiments/configs/realistic.toml``).
+    jobs : int, optional
+        Local worker processes for the simulations (default: all usable cores).
+    scheduler : str or dask.distributed.Client, optional
+        Run the simulations on this Dask cluster instead.
+    params : StudyParams, optional
+    cache : bool
+        Use the content-addressed cache under ``out_dir/cache``.
+    progress : bool
+    write : bool
+    command : str, optional
+        Recorded in the provenance (default: the equivalent ``rtverify refute`` command).
+
+    Returns
+    -------
+    dict
+        JSON-ready summary with ``provenance`` and ``files``.
+    """
+    from rtverify.refute import RealisticConfig, load_realistic_config, run_realistic
+
+    cfg = config if isinstance(config, RealisticConfig) else load_realistic_config(config)
+    out = Path(out_dir)
+    if command is None:
+        command = command_line("refute", {"config": config if not isinstance(
+            config, RealisticConfig) else cfg.source, "out": out, "jobs": jobs,
+            "scheduler": scheduler if isinstance(scheduler, str) else None})
+    prov = provenance(command)
+    result = run_realistic(cfg, out / "cache" if cache else None, jobs=jobs,
+                           scheduler=scheduler, params=params, progress=progress)
+    result.summary["provenance"] = prov
+    if write:
+        result.summary["files"] = write_realistic(out, result)
+    return result.summary

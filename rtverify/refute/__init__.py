@@ -45,13 +45,23 @@ Candidate, register_candidate, unregister_candidate, get_candidate, candidate_na
     ``control.StateSpace`` / ``TransferFunction`` or ``(A, B, C, D)``).
 Member, controller_key
     One evaluated design; the content address of a controller.
+run_realistic, RealisticRefutation, load_realistic_config, parse_realistic_config
+    The realistic scenario (true stiffness range, sampled-data control, sensor noise, drive
+    limits; ``experiments/configs/realistic.toml``), ranked on force error and noise
+    amplification at each sampling period, with the verdicts' sensitivity by condition.
+evaluate_members, pareto_front, slice_verdict, verdict_flips
+    Its criterion, pure functions of recomputed rows.
 
 Writing the tables, the LaTeX section and the figure is :func:`rtverify.report.write_refutation`;
 :func:`rtverify.pipeline.refute` runs and writes.
 """
 
+from rtverify.refute._config import (RealisticConfig, load_realistic_config,
+                                     parse_realistic_config)
 from rtverify.refute._criterion import (BEAT_RTOL, CONVERGENCE_RTOL, TAU_GRID_S,
                                         qualify_and_rank, verdict)
+from rtverify.refute._realistic import (RealisticRefutation, evaluate_members, pareto_front,
+                                        run_realistic, slice_verdict, verdict_flips)
 from rtverify.refute._run import Member, Refutation, controller_key, run_refutation
 from rtverify.refute.candidates import (Candidate, as_force_controller, candidate_names,
                                         get_candidate, register_candidate, registry,
@@ -61,5 +71,7 @@ __all__ = [
     "run_refutation", "Refutation", "qualify_and_rank", "verdict", "TAU_GRID_S", "BEAT_RTOL",
     "CONVERGENCE_RTOL", "Candidate", "register_candidate", "unregister_candidate",
     "get_candidate", "candidate_names", "registry", "as_force_controller", "Member",
-    "controller_key",
+    "controller_key", "run_realistic", "RealisticRefutation", "RealisticConfig",
+    "load_realistic_config", "parse_realistic_config", "evaluate_members", "pareto_front",
+    "slice_verdict", "verdict_flips",
 ]

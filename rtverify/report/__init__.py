@@ -12,6 +12,9 @@ compile_report, latexmk_available, ReportBuild
     Compile ``paper/main.tex`` with latexmk.
 write_refutation, load_refutation, latex_ranking_table, latex_section
     The refutation study's CSV tables, LaTeX table and section, and figure; read back.
+write_realistic, load_realistic, realistic_section
+    The same for the realistic scenario (ranking per sampling period, Pareto front,
+    sensitivity of the verdicts).
 """
 
 from rtverify.report._figures import (figure_controller_magnitudes, figure_force_error_circle,
@@ -21,6 +24,7 @@ from rtverify.report._figures import (figure_controller_magnitudes, figure_force
                                       save_figure, style_for)
 from rtverify.report._latex import Column, latex_escape, latex_table
 from rtverify.report._compile import ReportBuild, compile_report, latexmk_available
+from rtverify.report._realistic import load_realistic, realistic_section, write_realistic
 from rtverify.report._refute import (latex_ranking_table, latex_section, load_refutation,
                                      write_refutation)
 
@@ -30,5 +34,6 @@ __all__ = [
     "figure_force_error_circle", "figure_force_error_time", "figure_rms_against",
     "figure_stability_boundary", "latex_table", "Column", "latex_escape",
     "compile_report", "latexmk_available", "ReportBuild",
+    "write_realistic", "load_realistic", "realistic_section",
     "write_refutation", "load_refutation", "latex_ranking_table", "latex_section",
 ]
