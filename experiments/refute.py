@@ -102,7 +102,9 @@ def _realistic(args) -> int:
     me, ch = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     bench = {"wall_s": wall, "cpu_s": me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime,
              "load_average_end": list(os.getloadavg()), "jobs": args.jobs,
-             "cores": len(os.sched_getaffinity(0)), "cache": summary["cache"]}
+             "cores": len(os.sched_getaffinity(0)), "cache": summary["cache"],
+             "n_members": summary["n_members"], "n_runs": summary["n_runs"],
+             "timings_s": summary["timings_s"], "provenance": summary.get("provenance")}
     (out / "realistic_benchmark.json").write_text(json.dumps(bench, indent=1) + "\n")
     if args.paper:
         dst = Path(__file__).resolve().parent.parent / "paper" / "refute_realistic"

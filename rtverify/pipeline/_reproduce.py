@@ -30,11 +30,15 @@ from rtverify.study._study import certified_margins, run_study, stability_limits
 from rtverify.study._sweep import write_table
 from rtverify.study._timeresponse import time_response
 
-__all__ = ["reproduce", "ReproduceResult", "time_response_specs", "REFUTE_DIR"]
+__all__ = ["reproduce", "ReproduceResult", "time_response_specs", "REFUTE_DIR",
+           "REALISTIC_DIR"]
 
 #: The committed results of ``rtverify refute`` (written by ``experiments/refute.py --paper``),
 #: re-rendered into the report when the output directory has no ``refute/`` of its own.
 REFUTE_DIR = PAPER_DIR / "refute"
+#: The committed results of ``rtverify refute --config experiments/configs/realistic.toml``
+#: (``experiments/refute.py --config ... --paper``), re-rendered likewise.
+REALISTIC_DIR = PAPER_DIR / "refute_realistic"
 
 
 @dataclass
@@ -213,7 +217,7 @@ def _provenance_tex(R: "ReproduceResult", cfg: StudyConfig) -> str:
                         for k, v in p.get("packages", {}).items()])
     parts = {"designs": "designs", "sweeps": "sweeps", "time_response": "time responses",
              "certify": "lag margins", "limits": "LMI and Floquet limits",
-             "refute": "refutation"}
+             "refute": "refutation", "realistic": "realistic scenario"}
     src = "; ".join(f"{name}: {latex_escape(R.sources[k])}" for k, name in parts.items()
                     if k in R.sources)
     rows = [("command", latex_tt(p.get("command", "?"))),
@@ -256,6 +260,37 @@ def _refutation(out: Path, rep_dir: Path, log) -> str:
     except Exception as exc:  # noqa: BLE001 - the report must still compile without it
         log(f"[reproduce] refutation section not rendered: {type(exc).__name__}: {exc}")
         for name in ("refute_section.tex", "refute_tau_max.pdf"):
+            (rep_dir / name).unlink(missing_ok=True)
+        return "not available (its results could not be read)"
+    return f"{where}; that run: {_provenance_phrase(result.summary.get('provenance'))}"
+
+
+_REALISTIC_FILES = ("realistic_section.tex", "realistic_pareto.pdf", "realistic_pareto.png",
+                    "realistic_sensitivity.pdf", "realistic_sensitivity.png")
+
+
+def _realistic(out: Path, rep_dir: Path, log) -> str:
+    """Re-render the realistic scenario's section into ``rep_dir``; the source (plain text)."""
+    from rtverify.report import load_realistic, write_realistic
+
+    own = out / "refute_realistic"
+    if (own / "realistic_summary.json").is_file():
+        src_dir, where = own, ("computed by rtverify refute --config into this output "
+                               "directory (refute_realistic/), not in this run")
+    elif (REALISTIC_DIR / "realistic_summary.json").is_file():
+        src_dir, where = REALISTIC_DIR, ("taken from the results of rtverify refute --config "
+                                         "committed with the code (paper/refute_realistic/), "
+                                         "not recomputed in this run")
+    else:
+        for name in _REALISTIC_FILES:
+            (rep_dir / name).unlink(missing_ok=True)
+        return "not available (no results of rtverify refute --config)"
+    try:
+        result = load_realistic(src_dir)
+        write_realistic(rep_dir, result, source=latex_escape(where), data=False)
+    except Exception as exc:  # noqa: BLE001 - the report must still compile without it
+        log(f"[reproduce] realistic section not rendered: {type(exc).__name__}: {exc}")
+        for name in _REALISTIC_FILES:
             (rep_dir / name).unlink(missing_ok=True)
         return "not available (its results could not be read)"
     return f"{where}; that run: {_provenance_phrase(result.summary.get('provenance'))}"
@@ -397,6 +432,7 @@ def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, sc
         # The refutation section: re-rendered from `rtverify refute --out OUT/refute` when it
         # has been run into this output directory, else from the committed results.
         R.sources["refute"] = _refutation(out, rep_dir, log)
+        R.sources["realistic"] = _realistic(out, rep_dir, log)
         atomic_write_text(gen / "meta.tex", _meta_tex(cfg, R, responses))
         atomic_write_text(gen / "provenance.tex", _provenance_tex(R, cfg))
     record = {k: R.provenance.get(k) for k in ("date_utc", "commit", "dirty", "command")}

@@ -666,3 +666,99 @@ def _bench_cli(res: dict) -> str:
                  "machine every wall time, `python -c pass` included, grows; the CPU time of "
                  "the process (user + system) much less)")
     return "\n" + "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ realistic refutation
+#: The committed results of the realistic scenario (``experiments/refute.py --config
+#: experiments/configs/realistic.toml --paper``).
+_REAL = "paper/refute_realistic/realistic_summary.json"
+_REAL_BENCH = "paper/refute_realistic/realistic_benchmark.json"
+
+
+def _period(T: float) -> str:
+    return f"1/{1 / float(T):.0f}"
+
+
+def _yes(x) -> str:
+    return "n/a" if x is None else ("**yes**" if x else "no")
+
+
+def _best(b: dict | None) -> str:
+    if not b:
+        return "none qualified"
+    return (f"`{b['member_id']}` {float(b['worst_rms_force_N']):.2f} N, "
+            f"{float(b['noise_gain']):.1f} N/N")
+
+
+@fragment("realistic-verdicts", _REAL)
+def _realistic_verdicts(res: dict) -> str:
+    lines = ["| T_s (s) | qualified | best PD | best dynamic | best H∞/H2 | dynamic beats PD "
+             "| H∞/H2 beat PD |", "|---|---:|---|---|---|---|---|"]
+    for blk in res["per_sample_period"]:
+        v = blk["verdict"]
+        lines.append(f"| {_period(blk['sample_period_s'])} | {blk['n_qualified']} of "
+                     f"{blk['n_members']} | {_best(v['best_pd'])} | {_best(v['best_dynamic'])} | "
+                     f"{_best(v['best_hinf_h2'])} | {_yes(v['dynamic_beats_pd'])} | "
+                     f"{_yes(v['hinf_h2_beats_pd'])} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+def _ans(x) -> str:
+    return "–" if x is None else ("yes" if x else "no")
+
+
+@fragment("realistic-sensitivity", _REAL)
+def _realistic_sensitivity(res: dict) -> str:
+    rows = res["sensitivity"]
+    ratios = sorted({r["stiffness_ratio"] for r in rows})
+    head = " | ".join(f"K_e = {k:g}·K_e,0" for k in ratios)
+    lines = [f"| T_s (s) | σ (N) | {head} |", "|---|---:|" + "---|" * len(ratios)]
+    key = {(r["sample_period_s"], r["noise_std_N"], r["stiffness_ratio"]): r for r in rows}
+    for T in sorted({r["sample_period_s"] for r in rows}):
+        for s in sorted({r["noise_std_N"] for r in rows}):
+            cells = []
+            for k in ratios:
+                r = key.get((T, s, k))
+                if r is None:
+                    cells.append("—")
+                    continue
+                f = r.get("factor_dynamic")
+                fac = "" if f in (None, "inf") else f" ({float(f):.2f}×)"
+                cells.append(f"{_ans(r['dynamic_beats_pd'])} / {_ans(r['hinf_h2_beats_pd'])}"
+                             + fac)
+            lines.append(f"| {_period(T)} | {s:g} | " + " | ".join(cells) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+_AXIS = {"sample_period_s": "T_s", "noise_std_N": "σ", "stiffness_ratio": "K_e/K_e,0"}
+_STATEMENT = {"dynamic_beats_pd": "“dynamic controllers beat PD”",
+              "hinf_h2_beats_pd": "“H∞/H2 beat PD”"}
+
+
+def _axis_value(ax: str, v) -> str:
+    return _period(v) if ax == "sample_period_s" else f"{float(v):g}"
+
+
+@fragment("realistic-flips", _REAL)
+def _realistic_flips(res: dict) -> str:
+    flips = res["flips"]
+    parts = []
+    for st, name in _STATEMENT.items():
+        f = [x for x in flips if x["statement"] == st]
+        if not f:
+            parts.append(f"{name} has the same answer in every condition")
+            continue
+        items = [f"{_AXIS[x['axis']]} {_axis_value(x['axis'], x['from_value'])} → "
+                 f"{_axis_value(x['axis'], x['to_value'])} at {x['at'].replace('sample_period_s', 'T_s').replace('noise_std_N', 'σ').replace('stiffness_ratio', 'K_e/K_e,0')}"
+                 f" ({x['from_answer']} → {x['to_answer']})" for x in f]
+        parts.append(f"{name} flips {len(f)} times: " + "; ".join(items))
+    return ". ".join(parts) + "."
+
+
+@fragment("realistic-run", _REAL_BENCH)
+def _realistic_run(res: dict) -> str:
+    return (f"{res['n_members']} designs, {res['n_runs']} simulations, cold run "
+            f"{res['wall_s']:.0f} s wall, {res['cpu_s']:.0f} s CPU on {res['cores']} cores "
+            f"(`--jobs {res['jobs']}`), load average {res['load_average_end'][0]:.1f} at the "
+            "end (`python experiments/refute.py --config experiments/configs/realistic.toml "
+            "--paper`, `paper/refute_realistic/realistic_benchmark.json`)")

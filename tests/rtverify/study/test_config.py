@@ -3,6 +3,11 @@
 import math
 import textwrap
 
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
+
 import pytest
 
 from rtverify.study import CONFIG_DIR, ConfigError, load_config
@@ -34,7 +39,15 @@ def write(tmp_path, text, name="cfg.toml"):
 def test_shipped_configs_load():
     names = sorted(p.stem for p in CONFIG_DIR.glob("*.toml"))
     assert {"paper", "omega0_sweep", "tau_sweep"} <= set(names)
+    from rtverify.refute import load_realistic_config
+    from rtverify.refute._config import is_realistic_config
+
     for n in names:
+        with open(CONFIG_DIR / f"{n}.toml", "rb") as fh:
+            raw = tomllib.load(fh)
+        if is_realistic_config(raw):            # a refutation scenario, not a study
+            assert load_realistic_config(CONFIG_DIR / f"{n}.toml").candidates
+            continue
         cfg = load_config(CONFIG_DIR / f"{n}.toml")
         assert cfg.all_specs()
 
