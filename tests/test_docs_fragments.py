@@ -64,6 +64,7 @@ def test_a_stale_results_file_is_detected(tmp_path, monkeypatch):
     """Fixture: a results file whose recorded code version is not the current one."""
     (tmp_path / "docs" / "data").mkdir(parents=True)
     for data in {f.data for f in FRAGMENTS.values()}:
+        (tmp_path / data).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / data, tmp_path / data)
     raw = json.loads((tmp_path / _docs._SENS).read_text())
     raw["code_version"] = "0" * 64

@@ -739,6 +739,15 @@ def _axis_value(ax: str, v) -> str:
     return _period(v) if ax == "sample_period_s" else f"{float(v):g}"
 
 
+def _at(text: str) -> str:
+    """``sample_period_s=0.00025, noise_std_N=2`` in the docs' notation."""
+    out = []
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        k, _, v = part.partition("=")
+        out.append(f"{_AXIS.get(k, k)} = {_axis_value(k, float(v))}")
+    return ", ".join(out)
+
+
 @fragment("realistic-flips", _REAL)
 def _realistic_flips(res: dict) -> str:
     flips = res["flips"]
@@ -749,10 +758,34 @@ def _realistic_flips(res: dict) -> str:
             parts.append(f"{name} has the same answer in every condition")
             continue
         items = [f"{_AXIS[x['axis']]} {_axis_value(x['axis'], x['from_value'])} → "
-                 f"{_axis_value(x['axis'], x['to_value'])} at {x['at'].replace('sample_period_s', 'T_s').replace('noise_std_N', 'σ').replace('stiffness_ratio', 'K_e/K_e,0')}"
-                 f" ({x['from_answer']} → {x['to_answer']})" for x in f]
+                 f"{_axis_value(x['axis'], x['to_value'])} at {_at(x['at'])} "
+                 f"({x['from_answer']} → {x['to_answer']})" for x in f]
         parts.append(f"{name} flips {len(f)} times: " + "; ".join(items))
     return ". ".join(parts) + "."
+
+
+@fragment("realistic-headline", _REAL)
+def _realistic_headline(res: dict) -> str:
+    rows = res["sensitivity"]
+    n = len(rows)
+    per_T = []
+    for blk in res["per_sample_period"]:
+        v = blk["verdict"]
+        f = v.get("factor_dynamic")
+        per_T.append(f"{float(f):.2f}× at T_s = {_period(blk['sample_period_s'])} s"
+                     if f not in (None, "inf") else
+                     f"no PD qualifies at T_s = {_period(blk['sample_period_s'])} s")
+    facs = [float(r["factor_dynamic"]) for r in rows
+            if r.get("factor_dynamic") not in (None, "inf")]
+    no_dyn = sum(1 for r in rows if r["dynamic_beats_pd"] is False)
+    no_hh = sum(1 for r in rows if r["hinf_h2_beats_pd"] is False)
+    na_hh = sum(1 for r in rows if r["hinf_h2_beats_pd"] is None)
+    return (f"over all conditions of a sampling period, the best dynamic design's worst-case "
+            f"force error is lower than the best PD's by {', '.join(per_T)}; condition by "
+            f"condition the factor ranges {min(facs):.2f}–{max(facs):.2f}× (where both "
+            f"qualify). “Dynamic controllers beat PD” fails in {no_dyn} of {n} conditions, "
+            f"“H∞/H2 beat PD” fails in {no_hh} of {n} (no answer in {na_hh}), against "
+            "“refuted” for both in the idealised criterion above")
 
 
 @fragment("realistic-run", _REAL_BENCH)

@@ -113,7 +113,8 @@ def load_realistic(out_dir) -> RealisticRefutation:
     frames = {}
     for attr, name in REALISTIC_TABLES.items():
         f = out / name
-        frames[attr] = pd.read_csv(f) if f.is_file() else pd.DataFrame()
+        kw = {"keep_default_na": False, "na_values": [""]} if attr == "flips" else {}
+        frames[attr] = pd.read_csv(f, **kw) if f.is_file() else pd.DataFrame()   # "n/a" kept
     return RealisticRefutation(summary=summary, **frames)
 
 

@@ -118,6 +118,7 @@ PARAMETER_TEX = {
                               else f"$\\delta={_power_of_ten(v).strip('$')}$"
                               + "\\,\\unit{\\radian\\per\\second}"),
     "tau_design_s": lambda v: f"$\\tau_d=\\qty{{{v * 1e3:.4g}}}{{\\milli\\second}}$",
+    "tau_cover_s": lambda v: f"$\\tau_c=\\qty{{{v * 1e3:.4g}}}{{\\milli\\second}}$",
     "m1": lambda v: f"$m_1={v:g}$", "m3": lambda v: f"$m_3={v:g}$",
     "rho": lambda v: f"$\\rho={v:g}$",
     "boost": lambda v: "integrator" if math.isinf(v) else f"boost {v:g}",

@@ -257,3 +257,46 @@ def test_small_run_is_consistent_cached_and_matches_direct_simulation(tmp_path):
     r2 = run_realistic(cfg, tmp_path, jobs=1, progress=False)
     assert r2.summary["cache"]["misses"] == 0
     pd.testing.assert_frame_equal(r2.members, r.members)
+
+
+def test_cli_scheduler_needs_config_and_config_runs_the_scenario(tmp_path, capsys, monkeypatch):
+    import rtverify.pipeline
+    from rtverify.cli import main
+
+    assert main(["refute", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)]) == 2
+    assert "--scheduler: only with --config" in capsys.readouterr().err
+    seen = {}
+
+    def fake(out, cfg, **kw):
+        seen.update(out=out, cfg=cfg, **kw)
+        return {"config": cfg.as_dict(), "n_members": 1, "n_runs": 2, "timings_s": {"total": 1},
+                "per_sample_period": [{"sample_period_s": 0.001, "n_qualified": 1,
+                                       "n_members": 1, "verdict": {"dynamic_beats_pd": None,
+                                                                   "hinf_h2_beats_pd": True},
+                                       "ranking": [{"rank": 1, "member_id": "pd[x=1]",
+                                                    "worst_rms_force_N": 1.5,
+                                                    "noise_gain": 2.0, "pareto": True}]}],
+                "flips": [], "files": {"section": "realistic_section.tex"}}
+
+    monkeypatch.setattr(rtverify.pipeline, "refute_realistic", fake)
+    assert main(["refute", "--config", str(CONFIG), "--out", str(tmp_path / "o"),
+                 "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert seen["cfg"].name == "realistic" and seen["jobs"] == 1
+    assert "T_s = 1/1000 s: 1 of 1 qualified; dynamic beats PD: n/a, H-inf/H2 beat PD: yes" \
+        in out and "pd[x=1]" in out
+
+
+def test_dask_scheduler_gives_the_same_rows_as_local_workers():
+    distributed = pytest.importorskip("dask.distributed")
+    raw = tomllib.loads(TINY)
+    raw["conditions"].update(sample_period_s=[0.00025], stiffness_N_per_m=[1.0e6])
+    raw["candidates"] = [{"name": "pd", "grid": {"omega0_rad_s": [150.0],
+                                                  "delta_rad_s": [3.0e4]}}]
+    cfg = parse_realistic_config(raw, source="mini.toml")
+    local = run_realistic(cfg, None, jobs=1, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = run_realistic(cfg, None, scheduler=cluster.scheduler_address, progress=False)
+    pd.testing.assert_frame_equal(local.simulations, remote.simulations, check_exact=True)
+    pd.testing.assert_frame_equal(local.members, remote.members, check_exact=True)
