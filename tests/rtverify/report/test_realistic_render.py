@@ -69,3 +69,31 @@ def test_section_rerenders_and_states_its_provenance(committed):
     body = sec.split("\n", 1)[1]
     for ident in ("omega0_rad_s", "delta_rad_s", "hinf_lag_cover", "pd["):
         assert ident not in body
+
+
+def test_committed_runs_are_reproduced_by_the_current_code(committed):
+    """The first run of each sampling period, re-designed from its member id and simulated."""
+    from rtverify.model import StudyParams
+    from rtverify.refute import get_candidate, parse_realistic_config
+    from rtverify.refute._realistic import member_conditions
+    from rtverify.refute.candidates import as_force_controller, closed_loop_bandwidth
+    from rtverify.simulate import Scenario, SimulationOptions, simulate
+
+    cfg = parse_realistic_config(
+        __import__("tomllib").loads((REALISTIC_DIR.parents[1] / "experiments" / "configs"
+                                     / "realistic.toml").read_text()), source="realistic.toml")
+    s = committed.simulations
+    rows = s.groupby("sample_period_s", sort=True).head(1)
+    assert len(rows) == len(cfg.sample_period_s)
+    for _, r in rows.iterrows():
+        name, inner = r["member_id"].split("[", 1)
+        params = {k: float(v) for k, v in (p.split("=") for p in inner[:-1].split(","))}
+        params = {k: int(v) if k in ("m1", "m3", "order") else v for k, v in params.items()}
+        c = as_force_controller(get_candidate(name).design(**params), name=name)
+        cond = member_conditions(cfg, closed_loop_bandwidth(c), r["sample_period_s"],
+                                 r["stiffness_N_per_m"], r["noise_std_N"], int(r["seed"]))
+        d = simulate([Scenario(c, r["tau_m_s"], conditions=cond)], StudyParams(),
+                     SimulationOptions(**cfg.simulation))
+        assert str(d.status[0]) == r["status"]
+        if r["stable"]:
+            assert float(d.rms_force_N[0]) == pytest.approx(r["rms_force_N"], rel=1e-12)
