@@ -795,3 +795,21 @@ def _realistic_run(res: dict) -> str:
             f"(`--jobs {res['jobs']}`), load average {res['load_average_end'][0]:.1f} at the "
             "end (`python experiments/refute.py --config experiments/configs/realistic.toml "
             "--paper`, `paper/refute_realistic/realistic_benchmark.json`)")
+
+
+# ------------------------------------------------------------------ sampled limits simulated
+@fragment("sampled-limits-simulated", "docs/data/sampled_limits_check.json")
+def _sampled_limits_simulated(res: dict) -> str:
+    lines = ["| design | discretisation, delay | certified T_s (ms) | at 0.97 × | first not "
+             "stable above | there (τ_m = 1/800, 1/400 s) |", "|---|---|---:|---|---|---|"]
+    name = {"pd": "PD", "hinf": "H∞", "h2": "H2"}
+    for r in res["rows"]:
+        below = ", ".join(x["status"] for x in r["below"]["runs"])
+        last = r["above"][-1]
+        f = r["first_unstable_factor"]
+        lines.append(f"| {name.get(r['kind'], r['kind'])} | {r['discretisation']}, d = "
+                     f"{r['delay_samples']} | {r['sample_period_s'] * 1e3:.4g} | {below} | "
+                     + (f"{f:g} × bracket = {last['sample_period_s'] * 1e3:.4g} ms" if f else
+                        f"none up to {last['factor']:g} ×")
+                     + f" | {', '.join(x['status'] for x in last['runs'])} |")
+    return "\n" + "\n".join(lines) + "\n"

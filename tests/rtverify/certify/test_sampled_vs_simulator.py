@@ -44,3 +44,25 @@ def test_both_discretisations_agree(ctrl, method, prewarp, T_s):
     b = discretise(ctrl, T_s, method, prewarp)
     ha, hb = _h_cert(a, Z), _h_sim(b, Z)
     assert np.max(np.abs(ha - hb) / np.abs(hb)) < 1e-12
+
+
+def test_sampled_limit_cross_check_row_recomputed():
+    """One row of docs/data/sampled_limits_check.json (PD, Tustin, d = 0) recomputed."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    spec = importlib.util.spec_from_file_location(
+        "sampled_limits_check", root / "experiments" / "sampled_limits_check.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    limits = json.loads((root / "docs" / "data" / "sampled_limits.json").read_text())
+    check = json.loads((root / "docs" / "data" / "sampled_limits_check.json").read_text())
+    row = next(r for r in limits["rows"] if r["kind"] == "pd" and r["delay_samples"] == 0
+               and r["discretisation"] == "tustin")
+    want = next(r for r in check["results"]["rows"] if r["kind"] == "pd"
+                and r["delay_samples"] == 0 and r["discretisation"] == "tustin")
+    got = mod.check_row(row, tuple(limits["tau_m_range_s"]))
+    assert json.loads(json.dumps(got)) == want
+    assert all(x["status"] == "stable" for x in got["below"]["runs"])
