@@ -249,7 +249,7 @@ def realistic_section(result: RealisticRefutation, source: str | None = None) ->
 def _pareto_figure(out: Path, result: RealisticRefutation) -> str:
     import matplotlib.pyplot as plt
 
-    from rtverify.report._figures import FULL_WIDTH_IN, RC, save_figure
+    from rtverify.report._figures import FULL_WIDTH_IN, RC, _plain_log_ticks, save_figure
 
     m = result.members
     periods = sorted(m["sample_period_s"].unique()) if len(m) else []
@@ -273,6 +273,8 @@ def _pareto_figure(out: Path, result: RealisticRefutation) -> str:
             ax.plot(f["noise_gain"], f["worst_rms_force_N"], "k-", lw=0.6)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):   # plain labels, minor ticks unlabelled
+                _plain_log_ticks(axis)
             ax.set_title(f"$T_s$ = {_period(T)} s")
             ax.set_xlabel("noise gain [N/N]")
             ax.grid(True, lw=0.4, alpha=0.5)
