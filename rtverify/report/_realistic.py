@@ -238,7 +238,8 @@ def realistic_section(result: RealisticRefutation, source: str | None = None) ->
             ("realistic_sensitivity", "The verdicts condition by condition: "
              "each cell one (noise level, sampling period) at one stiffness ratio; green = the "
              "statement holds, red = it does not, grey = no answer; the number is the best PD's "
-             "worst-case error divided by the best competitor's.", "fig:realistic-sens")):
+             "worst-case error divided by the best competitor's (``no PD'': no PD design "
+             "qualifies).", "fig:realistic-sens")):
         lines += [f"\\IfFileExists{{{stem}.pdf}}{{%", "\\begin{figure}[htbp]", "\\centering",
                   f"\\includegraphics[width=\\linewidth]{{{stem}}}", f"\\caption{{{cap}}}",
                   f"\\label{{{lab}}}", "\\end{figure}}{}", ""]
@@ -304,7 +305,7 @@ def _sensitivity_figure(out: Path, result: RealisticRefutation) -> str:
     code = {"yes": 2, "no": 0, "n/a": 1}
     cmap = ListedColormap(["#d9534f", "#bbbbbb", "#5cb85c"])
     with plt.rc_context(RC):
-        fig, axes = plt.subplots(2, len(ratios), figsize=(FULL_WIDTH_IN, 3.6),
+        fig, axes = plt.subplots(2, len(ratios), figsize=(FULL_WIDTH_IN, 3.8),
                                  layout="constrained", squeeze=False)
         for row, (st, fac, title) in enumerate((
                 ("dynamic_beats_pd", "factor_dynamic", "dynamic > PD"),
@@ -320,11 +321,13 @@ def _sensitivity_figure(out: Path, result: RealisticRefutation) -> str:
                             grid[i, j] = code[_yes(_bool(h.iloc[0][st]))]
                             f = h.iloc[0][fac]
                             txt = _num(f, "{:.2g}") if not (isinstance(f, str)) else f
+                            if txt == "--" or txt == "inf":
+                                txt = "no PD" if grid[i, j] == 2 else "--"
                             ax.text(j, i, txt, ha="center", va="center", fontsize=6)
                 ax.imshow(grid, cmap=cmap, vmin=0, vmax=2, aspect="auto")
                 ax.set_xticks(range(len(sigmas)), [f"{s:g}" for s in sigmas])
                 ax.set_yticks(range(len(periods)), [_period(T) for T in periods])
-                ax.set_title(f"{title}, $K_e$ = {r:g}·nominal")
+                ax.set_title(f"{title}, $K_e/K_{{e,0}}$ = {r:g}")
                 if row == 1:
                     ax.set_xlabel("noise σ [N]")
                 if col == 0:
