@@ -13,9 +13,9 @@ report's refutation section, and the table into ``paper/refute_table.tex``.
 
 With ``--config experiments/configs/realistic.toml`` it runs the realistic scenario instead
 (``rtverify.pipeline.refute_realistic``; ``--scheduler`` for a Dask cluster) into ``--out``
-(default ``results/refute_NAME``), prints the CPU seconds of this process and its workers and
+(default ``results/NAME``), prints the CPU seconds of this process and its workers and
 the load average next to the wall time, and with ``--paper`` copies its tables, summary and
-figures to ``paper/refute_realistic/``.
+figures to ``paper/realistic/``.
 
 Usage: python experiments/refute.py [--out DIR] [--jobs N] [--candidates a,b] [--json]
        python experiments/refute.py --config experiments/configs/realistic.toml [--paper]
@@ -94,7 +94,7 @@ def _realistic(args) -> int:
     except (ConfigError, OSError) as exc:
         print(f"argument --config: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out if args.out != "results/refute" else f"results/refute_{cfg.name}")
+    out = Path(args.out if args.out != "results/refute" else f"results/{cfg.name}")
     t0 = time.perf_counter()
     summary = refute_realistic(out, cfg, jobs=args.jobs, scheduler=args.scheduler,
                                cache=not args.no_cache, progress=not args.json)
@@ -107,7 +107,7 @@ def _realistic(args) -> int:
              "timings_s": summary["timings_s"], "provenance": summary.get("provenance")}
     (out / "realistic_benchmark.json").write_text(json.dumps(bench, indent=1) + "\n")
     if args.paper:
-        dst = Path(__file__).resolve().parent.parent / "paper" / "refute_realistic"
+        dst = Path(__file__).resolve().parent.parent / "paper" / "realistic"
         dst.mkdir(exist_ok=True)
         for f in sorted(out.iterdir()):
             if f.is_file() and f.name.startswith("realistic_"):

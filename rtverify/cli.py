@@ -667,7 +667,7 @@ def _refute_config(args) -> int:
         except SchedulerError as exc:
             raise UsageError(f"argument --scheduler: {exc}") from None
     if args.out is None:
-        args.out = f"out/refute_{cfg.name}"
+        args.out = f"out/{cfg.name}"
     _check_out_dir(args.out)
     summary = refute_realistic(args.out, cfg, jobs=args.jobs, scheduler=args.scheduler,
                                progress=not args.json,
@@ -911,7 +911,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(cache in OUT/cache). Takes about 4 minutes cold on 2 "
                                    "cores, seconds from the cache.")
     f.add_argument("--out", default=None,
-                   help="output directory (default: out/refute, or out/refute_NAME with "
+                   help="output directory (default: out/refute, or out/NAME with "
                         "--config; `reproduce --out out` then includes its section)")
     f.add_argument("--jobs", type=int, default=None,
                    help="worker processes for the certificates and simulations (>= 1; "

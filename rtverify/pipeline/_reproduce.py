@@ -38,7 +38,7 @@ __all__ = ["reproduce", "ReproduceResult", "time_response_specs", "REFUTE_DIR",
 REFUTE_DIR = PAPER_DIR / "refute"
 #: The committed results of ``rtverify refute --config experiments/configs/realistic.toml``
 #: (``experiments/refute.py --config ... --paper``), re-rendered likewise.
-REALISTIC_DIR = PAPER_DIR / "refute_realistic"
+REALISTIC_DIR = PAPER_DIR / "realistic"
 
 
 @dataclass
@@ -273,13 +273,13 @@ def _realistic(out: Path, rep_dir: Path, log) -> str:
     """Re-render the realistic scenario's section into ``rep_dir``; the source (plain text)."""
     from rtverify.report import load_realistic, write_realistic
 
-    own = out / "refute_realistic"
+    own = out / "realistic"
     if (own / "realistic_summary.json").is_file():
         src_dir, where = own, ("computed by rtverify refute --config into this output "
-                               "directory (refute_realistic/), not in this run")
+                               "directory (realistic/), not in this run")
     elif (REALISTIC_DIR / "realistic_summary.json").is_file():
         src_dir, where = REALISTIC_DIR, ("taken from the results of rtverify refute --config "
-                                         "committed with the code (paper/refute_realistic/), "
+                                         "committed with the code (paper/realistic/), "
                                          "not recomputed in this run")
     else:
         for name in _REALISTIC_FILES:

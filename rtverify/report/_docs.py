@@ -671,8 +671,8 @@ def _bench_cli(res: dict) -> str:
 # ------------------------------------------------------------------ realistic refutation
 #: The committed results of the realistic scenario (``experiments/refute.py --config
 #: experiments/configs/realistic.toml --paper``).
-_REAL = "paper/refute_realistic/realistic_summary.json"
-_REAL_BENCH = "paper/refute_realistic/realistic_benchmark.json"
+_REAL = "paper/realistic/realistic_summary.json"
+_REAL_BENCH = "paper/realistic/realistic_benchmark.json"
 
 
 def _period(T: float) -> str:
@@ -794,7 +794,7 @@ def _realistic_run(res: dict) -> str:
             f"{res['wall_s']:.0f} s wall, {res['cpu_s']:.0f} s CPU on {res['cores']} cores "
             f"(`--jobs {res['jobs']}`), load average {res['load_average_end'][0]:.1f} at the "
             "end (`python experiments/refute.py --config experiments/configs/realistic.toml "
-            "--paper`, `paper/refute_realistic/realistic_benchmark.json`)")
+            "--paper`, `paper/realistic/realistic_benchmark.json`)")
 
 
 # ------------------------------------------------------------------ sampled limits simulated

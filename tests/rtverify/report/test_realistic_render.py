@@ -1,4 +1,4 @@
-"""The committed realistic-scenario results (paper/refute_realistic/) are consistent: the
+"""The committed realistic-scenario results (paper/realistic/) are consistent: the
 rankings, Pareto flags, verdicts and flips recomputed from its tables by the criterion's pure
 functions equal the committed ones, and the section re-renders identically."""
 
