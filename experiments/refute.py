@@ -112,6 +112,10 @@ def _realistic(args) -> int:
         for f in sorted(out.iterdir()):
             if f.is_file() and f.name.startswith("realistic_"):
                 shutil.copyfile(f, dst / f.name)
+        from rtverify.report import load_realistic, write_realistic
+
+        # the section and figures as `rtverify reproduce` renders them from the files
+        write_realistic(dst, load_realistic(dst), data=False)
     if args.json:
         print(json.dumps(dict(summary, benchmark=bench), default=str))
         return 0
