@@ -63,7 +63,7 @@ def test_an_altered_number_fails_the_check(tmp_path):
 def test_a_stale_results_file_is_detected(tmp_path, monkeypatch):
     """Fixture: a results file whose recorded code version is not the current one."""
     (tmp_path / "docs" / "data").mkdir(parents=True)
-    for data in {f.data for f in FRAGMENTS.values()}:
+    for data in {f.data for f in FRAGMENTS.values() if f.data is not None}:
         (tmp_path / data).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / data, tmp_path / data)
     raw = json.loads((tmp_path / _docs._SENS).read_text())
@@ -110,3 +110,36 @@ def test_design_table_recomputed():
                      "bandwidth_ratio": r.bandwidth_rad_s / w0,
                      "achieved_norm": r.achieved_norm, "norm_kind": r.norm_kind}
             assert _docs.design_row_cells(s) == _docs.design_row_cells(fresh)
+
+
+def test_design_constants_recomputed_and_closed_forms():
+    """The PD loop's bandwidth point and α3: recomputed, and against their closed forms."""
+    mod = _experiment("design_constants")
+    stored = load_results_file(ROOT / "docs" / "data" / "design_constants.json")
+    fresh = mod.compute()
+    assert fresh.keys() == stored.keys()
+    for k in ("omega_b_ratio", "peak", "alpha_b", "omega_b_ratio_first_definition",
+              "pd_excess"):
+        assert math.isclose(stored[k], fresh[k], rel_tol=1e-9), k
+    r2 = math.sqrt(2)
+    assert math.isclose(stored["omega_b_ratio"], math.sqrt(2 + 1.5 * r2), rel_tol=1e-7)
+    assert math.isclose(stored["peak"], 2 / math.sqrt(3), rel_tol=1e-7)
+    assert math.isclose(stored["alpha_b"], math.sqrt(2 / 3), rel_tol=1e-7)
+    assert math.isclose(stored["omega_b_ratio_first_definition"], math.sqrt(3 + math.sqrt(10)),
+                        rel_tol=1e-7)
+    assert math.isclose(stored["alpha3"]["1"], math.sqrt(2 + r2), rel_tol=1e-7)
+    # the H2 comparison: the printed precision is at most 3 digits; γ = 10³ is closer to the
+    # genuine H2 controller than γ = 10², and the strictly proper W1 is another problem
+    sh, fh = stored["h2"], fresh["h2"]
+    for k, v in sh.items():
+        assert fh[k] == pytest.approx(v, rel=1e-3, abs=1e-9), k
+    assert sh["gamma_1e3_vs_d11_dropped"] < sh["gamma_1e2_vs_d11_dropped"] < 0.01
+    assert sh["w1_strictly_proper_vs_d11_dropped"][1] > 0.01
+    assert sh["w1_strictly_proper_cost"] <= sh["gamma_1e3_cost_w1_strictly_proper"]
+    # the frozen loop along the circle: recomputed, and the ideal-PD closed form at its ends
+    sl, fl = stored["loop"], fresh["loop"]
+    for k, v in sl.items():
+        assert math.isclose(fl[k], v, rel_tol=1e-9), k
+    for end, kappa in (("worst", sl["kappa_min"]), ("best", sl["kappa_max"])):
+        assert math.isclose(sl[f"ideal_pd_limit_400_{end}"], 400 + math.sqrt(400**2 + kappa),
+                            rel_tol=1e-9)

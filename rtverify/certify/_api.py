@@ -14,7 +14,7 @@ from rtverify._io import finite_or_none
 from rtverify._validate import check_positive
 from rtverify.certify._floquet import floquet_multipliers
 from rtverify.certify._linear import kappa_range, kappa_rate_bound
-from rtverify.certify._margin import (LagMargin, margin_over_kappa, pd_lag_margin_closed_form,
+from rtverify.certify._margin import (margin_over_kappa, pd_lag_margin_closed_form,
                                       pd_omega0_limit_closed_form)
 from rtverify.controller import ForceController, as_force_controller, pd_controller
 from rtverify.model import StudyParams
@@ -333,8 +333,10 @@ def omega0_limit_lmi(kind: str, tau_m_s: float, delta_rad_s: float | None = None
 
     def ok(w, use_sdpa=False):
         ctrl = make_controller(kind, w, delta_rad_s, **design_options)
+        # the table's chain of preconditioned Clarabel steps (seeded by the full
+        # multiprecision SDP), without the modal basis and the kappa-independent SDP
         r, cert = _lmi_route(ctrl, (lo_tau, tau), (k0, k1), rate, Ke, use_sdpa,
-                             hints[-2:][::-1])
+                             hints[-2:][::-1], modal=False, common_kappa=False)
         H = preconditioner_of(cert)
         if H is not None:
             hints.append(H)
