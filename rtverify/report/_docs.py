@@ -1507,3 +1507,23 @@ def _eps_below_default(res: dict) -> str:
     d = max(abs(r[f"theta2_{th}"]["rms_force_change_pct"])
             for r in _sens_rows(res, "eps_rel", 0.1 * res["defaults"]["eps_rel"]))
     return f"≈ {d:.1f} % (θ2 = {th})"
+
+
+@fragment("penetration", None)
+def _penetration(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    p = StudyParams()
+    d = p.task.force_N / p.environment.stiffness_N_per_m
+    return f"{1e3 * d:g} mm inside it (the penetration for {p.task.force_N:g} N)"
+
+
+@fragment("structural-position-error", None)
+def _structural_position_error(res: dict) -> str:
+    """k_d Δ ψ̇_d / k_p of the trajectory PD (k_p = ω_x², k_d = 2 ω_x), Δ = F_d/K_e."""
+    from rtverify.model import StudyParams
+
+    p = StudyParams()
+    d = p.task.force_N / p.environment.stiffness_N_per_m
+    e = 2 * p.omega_x_rad_s * d * p.task.angular_rate_rad_s / p.omega_x_rad_s**2
+    return f"k_d Δ ψ̇_d / k_p ≈ {1e6 * e:.0f} µm"
