@@ -1527,3 +1527,14 @@ def _structural_position_error(res: dict) -> str:
     d = p.task.force_N / p.environment.stiffness_N_per_m
     e = 2 * p.omega_x_rad_s * d * p.task.angular_rate_rad_s / p.omega_x_rad_s**2
     return f"k_d Δ ψ̇_d / k_p ≈ {1e6 * e:.0f} µm"
+
+
+@fragment("floquet-resolution", None)
+def _floquet_resolution(res: dict) -> str:
+    import inspect
+
+    from rtverify.certify._table import floquet_limits_batched
+
+    d = {k: v.default for k, v in inspect.signature(floquet_limits_batched).parameters.items()}
+    return (f"{d['n_grid']} points per round, {d['n_steps']} steps per period, "
+            f"{d['newton_iterations']} Newton iterations")
