@@ -21,8 +21,9 @@ def test_no_new_hand_typed_number():
     assert not new, (
         f"{len(new)} doc line(s) with a number that is neither generated nor listed in "
         f"{HAND_TYPED} — generate it (a fragment in rtverify/report/_docs.py rendered from a "
-        "results file, python experiments/update_docs.py), put it in code if it is code, or "
-        "delete it:\n" + "\n".join(new))
+        "results file or from the code, python experiments/update_docs.py), put it in code if "
+        "it is code, or delete it; a line that only lost some of its numbers to fragments may "
+        "replace its old entry in that list:\n" + "\n".join(new))
 
 
 def test_the_list_only_shrinks():
