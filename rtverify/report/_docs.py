@@ -1538,3 +1538,15 @@ def _floquet_resolution(res: dict) -> str:
     d = {k: v.default for k, v in inspect.signature(floquet_limits_batched).parameters.items()}
     return (f"{d['n_grid']} points per round, {d['n_steps']} steps per period, "
             f"{d['newton_iterations']} Newton iterations")
+
+
+# ------------------------------------------ which Lyapunov step certified the refutation's members
+@fragment("lmi-routes-of-members", "paper/refute/refute_members.csv")
+def _lmi_routes_of_members(res: dict) -> str:
+    from collections import Counter
+
+    rows = res["rows"]
+    c = Counter(r["lmi_route"] for r in rows if r["lmi_route"] not in ("", None))
+    return (f"{len(rows)} members, {c.get('clarabel', 0)} (PD-like) are certified by the first "
+            f"Clarabel step, {c.get('sdpa_gmp', 0)} by the SDPA-GMP step\ndirectly and "
+            f"{c.get('congruence+sdpa_gmp', 0)} only after the congruence re-solve")
