@@ -1550,3 +1550,15 @@ def _lmi_routes_of_members(res: dict) -> str:
     return (f"{len(rows)} members, {c.get('clarabel', 0)} (PD-like) are certified by the first "
             f"Clarabel step, {c.get('sdpa_gmp', 0)} by the SDPA-GMP step\ndirectly and "
             f"{c.get('congruence+sdpa_gmp', 0)} only after the congruence re-solve")
+
+
+@fragment("hinf-verified-norm", "docs/data/design_table.json")
+def _hinf_verified_norm(res: dict) -> str:
+    return f"{_design_row(res, 'hinf')['achieved_norm']:.6f}"
+
+
+@fragment("riccati-route-cells", "docs/data/design_table.json")
+def _riccati_route_cells(res: dict) -> str:
+    r = _design_row(res, "hinf")
+    return (f"{r['rho']:.6f} | {r['achieved_norm']:.6f} | {r['order']} | "
+            f"{r['bandwidth_ratio']:.4f}")
