@@ -1562,3 +1562,34 @@ def _riccati_route_cells(res: dict) -> str:
     r = _design_row(res, "hinf")
     return (f"{r['rho']:.6f} | {r['achieved_norm']:.6f} | {r['order']} | "
             f"{r['bandwidth_ratio']:.4f}")
+
+
+@fragment("trajectory-loop", None)
+def _trajectory_loop(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    return f"{StudyParams().omega_x_rad_s:g} rad/s loop"
+
+
+@fragment("trajectory-loop-stable", None)
+def _trajectory_loop_stable(res: dict) -> str:
+    """The fixed PD trajectory loop (k_p = ω_x², k_d = 2ω_x) with the drive lag is stable for
+    τ_m < k_d/k_p = 2/ω_x."""
+    from rtverify.model import StudyParams
+
+    w = StudyParams().omega_x_rad_s
+    return f"{w:g} rad/s loop, stable for τ_m < {1e3 * 2 / w:.0f} ms"
+
+
+@fragment("sim-refine", None)
+def _sim_refine(res: dict) -> str:
+    from rtverify.simulate._simulate import REFINE_FACTOR
+
+    return f"dt/{REFINE_FACTOR}"
+
+
+@fragment("trajectory-lag-bound", None)
+def _trajectory_lag_bound(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    return f"k_d/k_p = {1e3 * 2 / StudyParams().omega_x_rad_s:.0f} ms"
