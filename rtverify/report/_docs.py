@@ -1297,7 +1297,8 @@ def _claims_readme(res: dict) -> str:
     pos = a["hinf"]["rms_position_m"] * 1e6
     text = (f"errors of several N at ω0 = 400 rad/s — {_verdict_of(v['magnitudes'], 'force')} "
             f"({forces}); several µm — {_verdict_of(v['magnitudes'], 'position')} (≈ {pos:.0f} "
-            "µm, set by the fixed 140 rad/s trajectory loop, see below); PD ≈ H∞ better than H2 — "
+            f"µm, set by the fixed {_trajectory_loop({})[:-5]} trajectory loop, see below); "
+            "PD ≈ H∞ better than H2 — "
             f"{_head(v['ranking'])}; no stabilisation beyond 800 rad/s — {_head(v['limit800'])} "
             f"(see 2.); errors growing monotonically with τ_m — {_head(v['monotone_tau'])}; "
             f"dimensions 2/6/8 — {_head(v['dimensions'])}; no perceptible influence of ε and W2 "
