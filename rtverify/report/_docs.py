@@ -1444,7 +1444,8 @@ def _claims_readme(res: dict) -> str:
     pos = a["hinf"]["rms_position_m"] * 1e6
     text = (f"errors of several N at ω0 = 400 rad/s — {_verdict_of(v['magnitudes'], 'force')} "
             f"({forces}); several µm — {_verdict_of(v['magnitudes'], 'position')} (≈ {pos:.0f} "
-            "µm, set by the fixed 140 rad/s trajectory loop, see below); PD ≈ H∞ better than H2 — "
+            f"µm, set by the fixed {_trajectory_loop({})[:-5]} trajectory loop, see below); "
+            "PD ≈ H∞ better than H2 — "
             f"{_head(v['ranking'])}; no stabilisation beyond 800 rad/s — {_head(v['limit800'])} "
             f"(see 2.); errors growing monotonically with τ_m — {_head(v['monotone_tau'])}; "
             f"dimensions 2/6/8 — {_head(v['dimensions'])}; no perceptible influence of ε and W2 "
@@ -1768,3 +1769,78 @@ def _eps_below_default(res: dict) -> str:
     d = max(abs(r[f"theta2_{th}"]["rms_force_change_pct"])
             for r in _sens_rows(res, "eps_rel", 0.1 * res["defaults"]["eps_rel"]))
     return f"≈ {d:.1f} % (θ2 = {th})"
+
+
+@fragment("penetration", None)
+def _penetration(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    p = StudyParams()
+    d = p.task.force_N / p.environment.stiffness_N_per_m
+    return f"{1e3 * d:g} mm inside it (the penetration for {p.task.force_N:g} N)"
+
+
+@fragment("structural-position-error", None)
+def _structural_position_error(res: dict) -> str:
+    """k_d Δ ψ̇_d / k_p of the trajectory PD (k_p = ω_x², k_d = 2 ω_x), Δ = F_d/K_e."""
+    from rtverify.model import StudyParams
+
+    p = StudyParams()
+    d = p.task.force_N / p.environment.stiffness_N_per_m
+    e = 2 * p.omega_x_rad_s * d * p.task.angular_rate_rad_s / p.omega_x_rad_s**2
+    return f"k_d Δ ψ̇_d / k_p ≈ {1e6 * e:.0f} µm"
+
+
+@fragment("floquet-resolution", None)
+def _floquet_resolution(res: dict) -> str:
+    import inspect
+
+    from rtverify.certify._table import floquet_limits_batched
+
+    d = {k: v.default for k, v in inspect.signature(floquet_limits_batched).parameters.items()}
+    return (f"{d['n_grid']} points per round, {d['n_steps']} steps per period, "
+            f"{d['newton_iterations']} Newton iterations")
+
+
+# ------------------------------------------ which Lyapunov step certified the refutation's members
+@fragment("hinf-verified-norm", "docs/data/design_table.json")
+def _hinf_verified_norm(res: dict) -> str:
+    return f"{_design_row(res, 'hinf')['achieved_norm']:.6f}"
+
+
+@fragment("riccati-route-cells", "docs/data/design_table.json")
+def _riccati_route_cells(res: dict) -> str:
+    r = _design_row(res, "hinf")
+    return (f"{r['rho']:.6f} | {r['achieved_norm']:.6f} | {r['order']} | "
+            f"{r['bandwidth_ratio']:.4f}")
+
+
+@fragment("trajectory-loop", None)
+def _trajectory_loop(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    return f"{StudyParams().omega_x_rad_s:g} rad/s loop"
+
+
+@fragment("trajectory-loop-stable", None)
+def _trajectory_loop_stable(res: dict) -> str:
+    """The fixed PD trajectory loop (k_p = ω_x², k_d = 2ω_x) with the drive lag is stable for
+    τ_m < k_d/k_p = 2/ω_x."""
+    from rtverify.model import StudyParams
+
+    w = StudyParams().omega_x_rad_s
+    return f"{w:g} rad/s loop, stable for τ_m < {1e3 * 2 / w:.0f} ms"
+
+
+@fragment("sim-refine", None)
+def _sim_refine(res: dict) -> str:
+    from rtverify.simulate._simulate import REFINE_FACTOR
+
+    return f"dt/{REFINE_FACTOR}"
+
+
+@fragment("trajectory-lag-bound", None)
+def _trajectory_lag_bound(res: dict) -> str:
+    from rtverify.model import StudyParams
+
+    return f"k_d/k_p = {1e3 * 2 / StudyParams().omega_x_rad_s:.0f} ms"
