@@ -649,13 +649,25 @@ def _take(o: dict, sel: np.ndarray) -> dict:
     return t
 
 
+def _metric_window(hb, nb, opt) -> np.ndarray:
+    """Length (s) of the metric window [t_metric_start, horizon] per scenario."""
+    n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
+    return (nb - n_metric0) * hb
+
+
+def _window_rms(acc, hb, nb, factors, opt) -> np.ndarray:
+    """RMS over the metric window of the accumulated squares ``acc`` (k, N) of kernel runs at
+    the steps hb/factors (NaN where the window is empty)."""
+    window = _metric_window(hb, nb, opt)
+    hs = hb / factors
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(window > 0, np.sqrt(acc * hs / window), np.nan)
+
+
 def _step_metrics(out: dict, hb, nb, factors, opt) -> tuple[np.ndarray, np.ndarray]:
     """(alive, metrics) of kernel outputs at the steps hb/factors: metrics (N, 4) are the
     RMS and max of the force and position errors over the metric window."""
-    n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
-    window = (nb - n_metric0) * hb
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(out["metrics"][:, :2] * ((hb / factors) / window)[:, None])
+    rms = _window_rms(out["metrics"][:, :2].T, hb, nb, factors, opt).T
     m = np.column_stack([rms, out["metrics"][:, 3:5]])
     alive = np.isnan(out["diverged_at"]) & np.isnan(out["twin_diverged_at"])
     return alive, m
@@ -669,9 +681,9 @@ _STEP_FLOORS = np.array([1e-12, 1e-9, 1e-12, 1e-9])
 def _step_doubling(out, run_groups, hb, nb, factors, opt, N, n_ctrl) -> dict:
     """Step-doubling check of every scenario; adopts finer runs into ``out`` in place.
 
-    Returns ``{i: (change, multiplier, adopted)}``: ``change`` the relative change of the
-    metrics between the reported run and the run at half its step (inf: no agreeing pair
-    before the step limit), ``multiplier`` the reported run's step factor.
+    Returns ``{i: (change, multiplier)}``: ``change`` the relative change of the metrics
+    between the reported run and the run at half its step (inf: no agreeing pair before the
+    step limit), ``multiplier`` the reported run's step factor.
     """
     result = {}
     mult = factors.copy()
@@ -681,7 +693,7 @@ def _step_doubling(out, run_groups, hb, nb, factors, opt, N, n_ctrl) -> dict:
         trial[pending] *= 2
         over = [i for i in pending if nb[i] * trial[i] > MAX_STEPS]
         for i in over:
-            result[i] = (math.inf, int(mult[i]), mult[i] != factors[i])
+            result[i] = (math.inf, int(mult[i]))
         pending = [i for i in pending if i not in over]
         if not pending:
             break
@@ -696,10 +708,10 @@ def _step_doubling(out, run_groups, hb, nb, factors, opt, N, n_ctrl) -> dict:
                 change = float(np.max(np.abs(m_cur[i] - m_fine[i])
                                       / np.maximum(np.abs(m_fine[i]), _STEP_FLOORS)))
                 if change <= opt.step_rtol:
-                    result[i] = (change, int(mult[i]), mult[i] != factors[i])
+                    result[i] = (change, int(mult[i]))
                     continue
             elif (not a_cur[i] and not a_fine[i]) and h_cur <= DEFAULT_DT_S * (1 + 1e-9):
-                result[i] = (math.nan, int(mult[i]), mult[i] != factors[i])
+                result[i] = (math.nan, int(mult[i]))
                 continue          # diverged at two steps, the coarser no coarser than default
             nxt.append(i)
         for idx, o in parts:      # adopt the finer runs of the scenarios still pending
@@ -830,10 +842,10 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
     converged = np.ones(N, dtype=bool)
     if opt.step_check == "always" or (opt.step_check == "auto"
                                       and opt.dt_s > DEFAULT_DT_S * (1 + 1e-9)):
-        for i, (change, mult_i, adopt) in _step_doubling(out, run_groups, hb, nb, factors,
-                                                          opt, N, n_ctrl).items():
+        for i, (change, mult_i) in _step_doubling(out, run_groups, hb, nb, factors, opt, N,
+                                                   n_ctrl).items():
             step_change[i], converged[i] = change, not math.isinf(change)
-            if adopt:
+            if mult_i != factors[i]:       # a finer run was adopted
                 factors[i], refined[i] = mult_i, True
     diverged_at = out["diverged_at"]
     alive = np.isnan(diverged_at)
@@ -853,11 +865,10 @@ def simulate(scenarios: Sequence[Scenario], params: StudyParams | None = None,
                "e_force_N": out["rec_eF"], "x_m": out["rec_x"],
                "drive_command": out["rec_tau"], "e_force_measured_N": out["rec_eFm"]}
 
-    n_metric0 = np.ceil(opt.t_metric_start_s / hb - 1e-9).astype(np.int64)
-    window = (nb - n_metric0) * hb
+    window = _metric_window(hb, nb, opt)
     hs = hb / factors
+    rms = _window_rms(acc, hb, nb, factors, opt)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.where(window > 0, np.sqrt(acc * hs / window), np.nan)
         rms_cmd = np.sqrt(out["metrics"][:, 5:7] * (hs / window)[:, None])
         rms_noise = np.sqrt(out["noise_acc"] * (hs / window)[:, None])
     noisy = np.array([s.conditions.noisy for s in scenarios])
