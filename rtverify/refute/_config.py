@@ -37,16 +37,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated
 
-try:
-    import tomllib
-except ImportError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 from pydantic import model_validator
 
-from rtverify.study._config import (CONFIG_DIR, ConfigError, _axis_values, _fail, _key_path,
-                                    _non_negative, _positive, _SimulationTable, _StudyTable)
+from rtverify.study._config import (ConfigError, _axis_values, _fail, _key_path,
+                                    _non_negative, _positive, _SimulationTable, _StudyTable,
+                                    read_toml)
 
 __all__ = ["RealisticConfig", "CandidateGrid", "load_realistic_config",
            "parse_realistic_config", "is_realistic_config"]
@@ -386,12 +382,5 @@ def load_realistic_config(path: str | os.PathLike) -> RealisticConfig:
         Invalid TOML or schema violation (file, key path, expected).
     FileNotFoundError
     """
-    p = Path(path)
-    if not p.is_file() and not p.suffix and (CONFIG_DIR / f"{p.name}.toml").is_file():
-        p = CONFIG_DIR / f"{p.name}.toml"
-    with open(p, "rb") as fh:
-        try:
-            raw = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(p.name, "<document>", "valid TOML", detail=str(exc)) from None
+    raw, p = read_toml(path)
     return parse_realistic_config(raw, source=p.name)

@@ -542,15 +542,29 @@ def load_config(path: str | os.PathLike) -> StudyConfig:
         Invalid TOML or schema violation (message names file, key and expected type).
     FileNotFoundError
     """
+    raw, p = read_toml(path)
+    return parse_config(raw, source=p.name)
+
+
+def read_toml(path: str | os.PathLike) -> tuple[dict, Path]:
+    """The parsed TOML document of a configuration file and the file it was read from.
+
+    A bare name like ``"paper"`` (no suffix, not a file) is looked up in ``CONFIG_DIR``.
+
+    Raises
+    ------
+    ConfigError
+        Invalid TOML (names the file).
+    FileNotFoundError
+    """
     p = Path(path)
     if not p.is_file() and not p.suffix and (CONFIG_DIR / f"{p.name}.toml").is_file():
         p = CONFIG_DIR / f"{p.name}.toml"
     with open(p, "rb") as fh:
         try:
-            raw = tomllib.load(fh)
+            return tomllib.load(fh), p
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(p.name, "<document>", "valid TOML", detail=str(exc)) from exc
-    return parse_config(raw, source=p.name)
 
 
 def parse_config(raw: dict, *, source: str = "<config>") -> StudyConfig:
