@@ -120,21 +120,11 @@ def misuse_table() -> dict:
 
 
 def readme_table(data: dict) -> str:
-    """The README's "What is guaranteed" table (tests/test_readme_audit.py checks it)."""
-    s, m = data["margins"]["summary"], data["misuse"]
-    rows = [("controllers audited", s["n_controllers"]),
-            ("false certificates", s["false_certificates"]),
-            ("certified, finite margin", s["certified_finite"]),
-            ("certified, infinite margin", s["certified_infinite"]),
-            ("refused (`not_certified`)", s["refused_not_certified"]),
-            ("`unstable_nominal` (design loop not Hurwitz, all true)", s["unstable_nominal"]),
-            ("float margins checked", s["float_samples"]),
-            ("float margins above the truth (> 10⁻⁶ relative)", s["float_over"]),
-            ("float margins infinite where the truth is finite", s["float_inf_missed"]),
-            ("bad-input cases (CLI / API / TOML)", m["n_cases"]),
-            ("bad-input cases handled as required", m["as_required"])]
-    return "\n".join(["| audit (experiments/audit.py) | count |", "|---|---|"]
-                     + [f"| {k} | {v} |" for k, v in rows])
+    """The README's "What is guaranteed" table: its docs fragment ``audit-table``
+    (tests/test_readme_audit.py checks it)."""
+    from rtverify.report._docs import render_fragment
+
+    return render_fragment("audit-table", results=data).strip()
 
 
 def main(argv=None) -> int:
