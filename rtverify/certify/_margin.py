@@ -435,9 +435,17 @@ def _certify_over_interval(controller, worst, kappa_interval, lag, tm, gain=1):
                                 options={"xatol": 1e-9 * max(1.0, k1)})
             if r.fun < taus[i]:
                 k_best = float(r.x)
-        new = lag_margin(controller, k_best, lag_on_force_compensation=lag, certify=True,
-                         stiffness_ratio=gain)
-        if new.status != "certified" or not new.tau_max_s < worst.tau_max_s:
+        # the float margins can be wrong for badly scaled realisations (far too small at
+        # some κ, so the float minimum is not the worst κ): the exact per-κ margins at the
+        # float minimum and at both ends of the interval decide, the smallest one wins
+        new = None
+        for k in dict.fromkeys((k_best, float(k0), float(k1))):
+            m = lag_margin(controller, k, lag_on_force_compensation=lag, certify=True,
+                           stiffness_ratio=gain)
+            if m.status == "certified" and math.isfinite(m.tau_max_s) and (
+                    new is None or m.tau_max_s < new.tau_max_s):
+                new = m
+        if new is None or not new.tau_max_s < worst.tau_max_s:
             break
         worst = new
     return replace(worst, status="not_certified",

@@ -173,3 +173,23 @@ def test_ci_subset_agrees_with_the_committed_full_audit(records):
         f = rows[r["index"]]
         assert (f["order"], f["status"], bool(f["false_certificate"])) == \
             (r["order"], r["status"], r["false_certificate"]), r["index"]
+
+
+def test_wrong_float_margins_do_not_pick_the_worst_configuration():
+    """An order-6 H∞ design (lag cover, m1 = 3, ω0 = 400 rad/s) whose float margins are far
+    too small at some κ (badly scaled realisation): the float search lands on a wrong κ and
+    the triangle check fails there; the exact per-κ margins at the interval's ends then find
+    the true worst configuration (κ_min) and its margin is certified on the whole interval."""
+    from rtverify.certify import kappa_range, lag_margin, margin_over_kappa
+    from rtverify.refute.candidates import get_candidate
+
+    c = get_candidate("hinf_lag_cover").design(m1=3, omega0_rad_s=400.0)
+    k0, k1 = kappa_range()
+    exact_lo = lag_margin(c, k0, certify=True)
+    exact_hi = lag_margin(c, k1, certify=True)
+    assert exact_lo.status == exact_hi.status == "certified"
+    assert exact_lo.tau_max_s < exact_hi.tau_max_s
+    assert lag_margin(c, k1, certify=False).tau_max_s < 1e-2 * exact_lo.tau_max_s  # float wrong
+    m, _, _ = margin_over_kappa(c, (k0, k1), certify=True)
+    assert m.status == "certified" and m.checks["kappa_interval_certified"]
+    assert m.tau_max_s == pytest.approx(exact_lo.tau_max_s, rel=1e-9)
