@@ -18,6 +18,10 @@ import re
 import sys
 from pathlib import Path
 
+#: The code of the reproduce run whose claims this summarises (recorded as its code version:
+#: the docs test fails when claims.json is from older code).
+MODULES = ("rtverify.pipeline._reproduce",)
+
 
 def compute(out: Path) -> dict:
     """The claims summary of the reproduce run in ``out`` (see the module docstring)."""
@@ -62,6 +66,15 @@ def main(argv=None) -> int:
     if not (a.out / "results" / "claims.csv").is_file():
         print(f"error: argument out: no results/claims.csv in {a.out}", file=sys.stderr)
         return 2
+    # the run must be from the current code: its cache log records the code salt of each run
+    runs = a.out / "cache" / "runs.jsonl"
+    last = json.loads(runs.read_text().splitlines()[-1]) if runs.is_file() else {}
+    from rtverify.study._spec import code_salt
+    if a.data and last.get("salt") != code_salt():
+        print(f"error: argument out: the last run in {a.out} was made by other code than the "
+              "current one (its cache/runs.jsonl salt differs); re-run rtverify reproduce",
+              file=sys.stderr)
+        return 2
     res = compute(a.out)
     root = Path(__file__).resolve().parents[1]
     # the run's commit, as its report's provenance box records it
@@ -78,7 +91,7 @@ def main(argv=None) -> int:
         from rtverify.report._docs import write_results_file
         write_results_file(a.data, res, script="experiments/claims_summary.py OUT --data "
                            "docs/data/claims.json (OUT: the output of rtverify reproduce)",
-                           modules=None)
+                           modules=MODULES)
     return 0
 
 

@@ -13,7 +13,9 @@ Then the paper's H∞ design by both routes of ``rtverify.design.design_hinf`` (
 and ``"riccati"``) at ω0 = 200, 400, 800 rad/s: ρ, the weighted closed-loop norm, the order,
 the bandwidth and the largest relative difference of K(jω) in three bands.
 
-Run: ``python experiments/lmi_small_eps.py [--json] [--no-designs]``.
+Run: ``python experiments/lmi_small_eps.py [--json] [--no-designs] [--data PATH]``;
+``--data docs/data/lmi_small_eps.json`` writes the results file of the tables in docs/lmi.md and
+docs/design.md.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import resource
 import sys
 import time
 import warnings
@@ -36,6 +40,9 @@ import numpy as np
 from rtverify.design import (MixedSensitivityWeights, alpha3_for, design_hinf, hinf_exists,
                              max_rho)
 from rtverify.design._verify import freqresp_siso
+
+#: The modules that compute this script's results (their code version is recorded).
+MODULES = ("lmi.synthesis", "lmi.norms", "lmi.riccati", "lmi.plant", "rtverify.design")
 
 
 def riccati_gamma(P, lo=0.3, hi=1.5, rtol=1e-9):
@@ -61,10 +68,16 @@ def mixsyn_paper_plant(rel, rho, omega0=400.0, m1=2, m3=1):
     return mixsyn_plant(G, W1, control.tf([rel / omega0**2], [1]), W3, omega=omega0)
 
 
+def _cpu_s():
+    """CPU seconds (user + system) of this process, all its threads."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def row(name, gp, g_ric, backoff):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_s()
     res = hinf_synthesis(gp, backoff=backoff)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
     g_cl = None
     if res.controller is not None:
         CL = lft_lower(gp.P, res.controller, 1, 1)
@@ -83,29 +96,29 @@ def row(name, gp, g_ric, backoff):
             "certified_over_riccati": (res.gamma_lmi / g_ric - 1) if res.gamma_lmi else None,
             "closed_loop_over_riccati": (g_cl / g_ric - 1) if g_cl else None,
             "status": res.status, "exact_recheck": exact, "route": res.info.get("route"),
-            "wall_s": wall}
+            "wall_s": wall, "cpu_s": cpu}
 
 
 BANDS = ((0.01, 0.1), (0.1, 10.0), (10.0, 100.0))
 
 
 def compare_designs(w0):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_s()
     d_lmi = design_hinf(w0, route="lmi")
-    t_lmi = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_lmi, c_lmi = time.perf_counter() - t0, _cpu_s() - c0
+    t0, c0 = time.perf_counter(), _cpu_s()
     d_ric = design_hinf(w0)
-    t_ric = time.perf_counter() - t0
+    t_ric, c_ric = time.perf_counter() - t0, _cpu_s() - c0
     diffs = {}
     for lo, hi in BANDS:
         w = np.geomspace(lo * w0, hi * w0, 41)
         kl, kr = freqresp_siso(d_lmi.controller, w), freqresp_siso(d_ric.controller, w)
         diffs[f"{lo:g}-{hi:g}"] = float(np.max(np.abs(kl / kr - 1)))
     out = {"omega0_rad_s": w0, "K_rel_diff_by_band_omega0": diffs}
-    for name, d, t in (("lmi", d_lmi, t_lmi), ("riccati", d_ric, t_ric)):
+    for name, d, t, c in (("lmi", d_lmi, t_lmi, c_lmi), ("riccati", d_ric, t_ric, c_ric)):
         out[name] = {"rho": d.rho, "norm": d.achieved_norm, "order": d.order,
                      "bandwidth_over_omega0": d.bandwidth_rad_s / w0, "verified": d.verified,
-                     "method": d.method, "wall_s": t,
+                     "method": d.method, "wall_s": t, "cpu_s": c,
                      "lmi_status": d.details.get("lmi_status")}
     return out
 
@@ -115,10 +128,15 @@ def main(argv=None):
     ap.add_argument("--backoff", type=float, default=5e-4)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--no-designs", action="store_true", help="skip the route comparison")
+    ap.add_argument("--data", metavar="PATH",
+                    help="also write the results file of the docs' tables (with the code "
+                         "version, the load average and the CPU time), e.g. "
+                         "docs/data/lmi_small_eps.json")
     args = ap.parse_args(argv)
     if not 0 < args.backoff < 0.1:
         ap.error("--backoff must be in (0, 0.1)")
     warnings.simplefilter("ignore")
+    load_start = os.getloadavg()[0]
     rows = []
     for rel in (1e-4, 1e-3):
         rho_star = max_rho(MixedSensitivityWeights(1.0, eps_rel=rel, w2_rel=rel)).rho
@@ -132,6 +150,15 @@ def main(argv=None):
                 x.update(eps_rel=rel, w2_rel=rel, rho=rho, rho_over_rho_star=frac)
                 rows.append(x)
     designs = [] if args.no_designs else [compare_designs(w0) for w0 in (200.0, 400.0, 800.0)]
+    if args.data:
+        from rtverify.report._docs import write_results_file
+
+        write_results_file(
+            args.data, {"backoff": args.backoff, "rows": rows, "designs": designs,
+                        "cores": os.cpu_count(), "load_avg_1min_start": load_start,
+                        "load_avg_1min_end": os.getloadavg()[0]},
+            script="python experiments/lmi_small_eps.py --data docs/data/lmi_small_eps.json",
+            modules=MODULES)
     if args.json:
         print(json.dumps({"backoff": args.backoff, "rows": rows, "designs": designs},
                          default=float))

@@ -37,6 +37,11 @@ from rtverify.certify import (certify_margin, kappa_range, omega0_limit_analytic
                               pd_omega0_limit_closed_form)
 from rtverify.certify._table import floquet_limits_batched, stability_table
 
+#: The modules that compute the tables; their code version is recorded in the --timing and
+#: --data files, so the docs test fails when stability_table.csv / delta.csv are from older
+#: code.
+MODULES = ("rtverify.certify._table", "rtverify.certify")
+
 
 def _fmt(x, nd=0):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
@@ -153,7 +158,7 @@ def main(argv=None) -> int:
     if args.data:
         from rtverify.report._docs import write_results_file
         path = write_results_file(args.data, payload, script="experiments/stability_table.py",
-                                  modules=("rtverify.certify._table",))
+                                  modules=MODULES)
         print(f"results file: {path}", file=sys.stderr)
     total = time.perf_counter() - t0
     print(f"\ntotal wall time {total:.1f} s", file=sys.stderr)
@@ -168,7 +173,7 @@ def main(argv=None) -> int:
             "stages_s": {k: v for k, v in timing.items() if k != "total_s"},
             "script_wall_s": total, "script_cpu_s": cpu},
             script="experiments/stability_table.py --out docs/data --timing "
-                   "docs/data/stability_table_timing.json", modules=None)
+                   "docs/data/stability_table_timing.json", modules=MODULES)
     return 0
 
 

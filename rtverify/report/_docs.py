@@ -175,19 +175,71 @@ def load_results_file(path) -> dict:
     return raw["results"] if "results" in raw and "script" in raw else raw
 
 
+#: Results files written as CSV (by an experiment's ``--out``), and the JSON file of the same
+#: run that records their code version.
+CSV_VERSION = {"docs/data/stability_table.csv": "docs/data/stability_table_timing.json",
+               "docs/data/delta.csv": "docs/data/stability_table_timing.json"}
+
+#: Registered results files that record no code version, with the reason that is enough
+#: (every other results file must record one: :func:`stale_results_files`).
+UNVERSIONED = {
+    "docs/data/delta_evidence.json": "recomputed and compared by tests/test_docs_fragments.py",
+    "docs/data/design_table.json": "recomputed and compared by tests/test_docs_fragments.py",
+    "docs/data/design_constants.json": "recomputed and compared by tests/test_docs_fragments.py",
+    "docs/data/bench_certify.json": "a speed measurement (load and CPU time recorded with it)",
+    "docs/data/bench_cli.json": "a speed measurement (load and CPU time recorded with it)",
+    "docs/data/bench_lmi.json": "a speed measurement (load and CPU time recorded with it)",
+    "docs/data/bench_reproduce.json": "a speed measurement (load and CPU time recorded with it)",
+    "docs/data/bench_simulate.json": "a speed measurement (load recorded with it)",
+    "docs/data/setup_times.json": "a speed measurement (load recorded with it)",
+    "docs/data/refute_cold_run.json": "a speed measurement (load and CPU time recorded with it)",
+    "paper/realistic/realistic_benchmark.json": "a speed measurement (load and CPU time "
+                                                "recorded with it)",
+    "paper/realistic/realistic_summary.json": "written by `rtverify refute`, which records "
+                                              "the commit of its run (provenance)",
+    "paper/refute/refute_members.csv": "written by `rtverify refute`, whose "
+                                       "refute_summary.json records the commit of its run",
+    "docs/data/audit.json": "the audit of experiments/audit.py; CI re-runs every 20th "
+                            "controller and compares (tests/test_readme_audit.py)",
+    "docs/data/certify_family.json": "the family's counts are recomputed by "
+                                     "tests/rtverify/certify (the family test)",
+    "docs/data/sampled_limits_check.json": "the simulations at the certified sampled limits; "
+                                           "the limits themselves are checked by "
+                                           "tests/rtverify/certify/test_docs_conditions.py",
+    "experiments/audit_lmi.json": "the LMI library's audit (hours); its script records the "
+                                  "seed and the family",
+}
+
+
+def _version_problem(root: Path, data: str) -> str | None:
+    """Why ``data`` is stale or unversioned, or None."""
+    src = CSV_VERSION.get(data, data)
+    if not (root / src).is_file():
+        return (f"{src} is missing; run the script that writes it (see its fragment in "
+                "rtverify/report/_docs.py)")
+    if not src.endswith(".json"):
+        return None if data in UNVERSIONED else (
+            f"{data} records no code version (register the JSON file of its run in "
+            "CSV_VERSION, or its reason in UNVERSIONED, rtverify/report/_docs.py)")
+    raw = json.loads((root / src).read_text())
+    if "code_version" not in raw:
+        return None if data in UNVERSIONED else (
+            f"{src} records no code version: write it with write_results_file(..., "
+            "modules=...) (or give the reason it needs none in UNVERSIONED)")
+    if raw["code_version"] != code_version(raw["modules"]):
+        return (f"{src}{' (and ' + data + ')' if src != data else ''} was written by older "
+                f"code; re-run `{raw['script']}` and `python experiments/update_docs.py`")
+    return None
+
+
 def stale_results_files(root: Path = ROOT) -> list[str]:
-    """Results files of the registered fragments whose code version is not the current one."""
-    out = []
-    for data in sorted({f.data for f in FRAGMENTS.values()
-                        if f.data is not None and f.data.endswith(".json")}):
-        if not (root / data).is_file():
-            out.append(f"{data} is missing; run the script that writes it (see its fragment "
-                       "in rtverify/report/_docs.py)")
-            continue
-        raw = json.loads((root / data).read_text())
-        if "code_version" in raw and raw["code_version"] != code_version(raw["modules"]):
-            out.append(f"{data} was written by older code; re-run `{raw['script']}` and "
-                       "`python experiments/update_docs.py`")
+    """Results files of the registered fragments that were written by older code than the
+    current one, or that record no code version (and are not in :data:`UNVERSIONED`)."""
+    out: list[str] = []
+    for data in sorted({f.data for f in FRAGMENTS.values() if f.data is not None}):
+        p = _version_problem(root, data)
+        if p and p not in out:
+            out.append(p)
     return out
 
 
@@ -1844,3 +1896,176 @@ def _trajectory_lag_bound(res: dict) -> str:
     from rtverify.model import StudyParams
 
     return f"k_d/k_p = {1e3 * 2 / StudyParams().omega_x_rad_s:.0f} ms"
+
+
+# ------------------------------------------------------------------------- the refutation
+#: The committed results of `rtverify refute` (``experiments/refute.py --paper``).
+_REFUTE = "paper/refute/refute_summary.json"
+
+#: Plain text of the design parameters in a member id: name -> value -> text.
+_PARAM_TEXT = {
+    "omega0_rad_s": lambda v: f"ω0 = {v:.4g}",
+    "delta_rad_s": lambda v: "δ = ∞" if math.isinf(v) else f"δ = {_sci1(v)}",
+    "tau_design_s": lambda v: f"τ_d = {_period(v)}",
+    "tau_cover_s": lambda v: f"τ_c = {1e3 * v:.4g} ms",
+    "m1": lambda v: f"m1 = {v:g}", "m3": lambda v: f"m3 = {v:g}", "rho": lambda v: f"ρ = {v:g}",
+    "boost": lambda v: "integrator" if math.isinf(v) else f"boost {v:g}",
+    "zero_ratio": lambda v: f"zero {v:g} ω0",
+    "safety": lambda v: f"margin safety {v:g}",
+    "bandwidth_max_rad_s": lambda v: f"ω_b ≤ {v:.4g}",
+    "order": lambda v: f"order {v:g}",
+}
+_PARAM_ORDER = ("order", "m1", "omega0_rad_s", "delta_rad_s", "tau_design_s", "tau_cover_s",
+                "zero_ratio", "boost", "rho", "bandwidth_max_rad_s", "safety")
+
+
+def member_params_text(member_id: str, skip=()) -> str:
+    """Plain text of a member's parameters, e.g. ``ω0 = 478, δ = 10⁶`` (ω0 in rad/s)."""
+    inner = member_id[member_id.index("[") + 1:-1] if "[" in member_id else ""
+    items = dict(x.partition("=")[::2] for x in filter(None, inner.split(",")))
+    keys = sorted((k for k in items if k not in skip),
+                  key=lambda k: _PARAM_ORDER.index(k) if k in _PARAM_ORDER else 99)
+    return ", ".join(_PARAM_TEXT[k](float(items[k])) if k in _PARAM_TEXT else f"{k} {items[k]}"
+                     for k in keys)
+
+
+def _cand_label(cand: str) -> str:
+    from rtverify.refute import get_candidate
+
+    try:
+        text = get_candidate(cand).label
+    except KeyError:
+        text = cand.replace("_", " ")
+    return text.replace("₃", "3").replace("₁", "1").replace("₂", "2")
+
+
+def _rank_cells(r: dict, baseline_id: str) -> list[str]:
+    return [f"{r['worst_rms_force_N']:.3g}" if r["worst_rms_force_N"] >= 1
+            else f"{r['worst_rms_force_N']:.3f}",
+            f"{1e6 * r['worst_rms_position_m']:.1f}", f"{1e3 * r['tau_max_s']:.2f}",
+            f"{r['bandwidth_rad_s']:.0f}"]
+
+
+def _is_baseline(r: dict, res: dict) -> bool:
+    return r["member_id"] == res["verdict"]["baseline"]["member_id"]
+
+
+@fragment("refute-ranking-readme", _REFUTE)
+def _refute_ranking_readme(res: dict) -> str:
+    lines = ["| rank | design | order | worst RMS force (N) | worst RMS pos. (µm) | τ_max (ms) "
+             "| ω_b (rad/s) |", "|---:|---|---:|---:|---:|---:|---:|"]
+    for r in res["ranking"]:
+        name = ("**paper PD, baseline**" if _is_baseline(r, res)
+                else _cand_label(r["candidate"]).replace(" / PID", "").removesuffix(
+                    " (optimised)"))
+        lines.append(f"| {r['rank']} | {name} ({member_params_text(r['member_id'])}) | "
+                     f"{r['order']} | " + " | ".join(_rank_cells(r, "")) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("refute-ranking", _REFUTE)
+def _refute_ranking(res: dict) -> str:
+    lines = ["| rank | design | parameters | order | worst RMS force (N) | worst RMS pos. (µm) "
+             "| τ_max (ms) | ω_b (rad/s) |", "|---:|---|---|---:|---:|---:|---:|---:|"]
+    for r in res["ranking"]:
+        name = _cand_label(r["candidate"])
+        if _is_baseline(r, res):
+            name = f"**{name}, baseline**"
+        lines.append(f"| {r['rank']} | {name} | {member_params_text(r['member_id'])} | "
+                     f"{r['order']} | " + " | ".join(_rank_cells(r, "")) + " |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+def _best_bw(res: dict) -> dict:
+    return res["ranking_bandwidth"][0]
+
+
+@fragment("refute-bandwidth-best", _REFUTE)
+def _refute_bandwidth_best(res: dict) -> str:
+    b, v = _best_bw(res), res["verdict_bandwidth"]
+    return (f"At the baseline's bandwidth (ω_b ≤ {res['criterion']['bandwidth_cap_rad_s']:.0f} "
+            f"rad/s) the best design is {_cand_label(b['candidate'])} "
+            f"({member_params_text(b['member_id'])}): {b['worst_rms_force_N']:.2f} N, a factor "
+            f"{v['factor']:.2f} below the paper PD.")
+
+
+@fragment("refute-bandwidth-list", _REFUTE)
+def _refute_bandwidth_list(res: dict) -> str:
+    rows = res["ranking_bandwidth"]
+    items = [f"{'paper PD' if _is_baseline(r, res) else _cand_label(r['candidate'])}"
+             + (f" ({member_params_text(r['member_id'])})" if i == 0 else "")
+             + f" {r['worst_rms_force_N']:.2f} N" for i, r in enumerate(rows)]
+    return (f"At equal bandwidth (ω_b ≤ {res['criterion']['bandwidth_cap_rad_s']:.0f} rad/s): "
+            + ", ".join(items) + ".")
+
+
+def _hh_members(root: Path = ROOT) -> list[dict]:
+    rows = load_results_file(root / _REFUTE_MEMBERS)["rows"]
+    return [r for r in rows if r["family"] in ("hinf", "h2")]
+
+
+def _strictness(reason: str) -> float | None:
+    m = re.search(r"strictness (-?[\d.]+e[-+]\d+)", str(reason))
+    return float(m.group(1)) if m else None
+
+
+def _sci_signed(x: float) -> str:
+    return ("−" if x < 0 else "") + _sci(abs(x))
+
+
+@fragment("refute-verdict", _REFUTE)
+def _refute_verdict(res: dict) -> str:
+    v, vb = res["verdict"], res["verdict_bandwidth"]
+    best = v["best_hinf_h2"]
+    hh = _hh_members()
+    st = _counts(hh, "robust_status")
+    nc = [r for r in hh if r["robust_status"] == "not_certified"]
+    s = sorted((_strictness(r["robust_reason"]) for r in nc if _strictness(r["robust_reason"])),
+               key=lambda x: x)
+    word = "refuted" if v["refuted"] else "not refuted"
+    text = (f"*{word.capitalize()}, for H∞ too, under this criterion*: the best certified "
+            f"H∞/H2 design ({_cand_label(best['candidate'])}, "
+            f"{member_params_text(best['member_id'])} rad/s) has a worst-case RMS force error "
+            f"{v['factor']:.1f}× lower than the best certified paper PD, and "
+            f"{vb['factor']:.2f}× lower at equal bandwidth. Of the {len(hh)} H∞/H2 members "
+            f"{st.get('certified', 0)} are certified, {st.get('unstable', 0)} unstable (exact "
+            f"witness), {st.get('not_certified', 0)} `not_certified` with the measured reason")
+    if s:
+        text += (" (the Lyapunov LMI's best normalised strictness is "
+                 + " and ".join(_sci_signed(x) for x in s)
+                 + ": frozen-stable on the whole box, the affine P(θ, κ) family just infeasible)")
+    return text
+
+
+@fragment("refute-position", _REFUTE)
+def _refute_position(res: dict) -> str:
+    return f"≈ {1e6 * max(r['worst_rms_position_m'] for r in res['ranking']):.0f} µm worst case"
+
+
+@fragment("refute-fixed-order-bandwidth", _REFUTE)
+def _refute_fixed_order_bandwidth(res: dict) -> str:
+    bw = max(r["bandwidth_rad_s"] for r in res["ranking"] if r["family"] == "optimised")
+    return f"ω_b ≈ {_sci1(float(f'{bw:.0e}'))} rad/s"
+
+
+@fragment("refute-counts", _REFUTE)
+def _refute_counts(res: dict) -> str:
+    hh = _hh_members()
+    return (f"{res['n_qualified']} of {res['n_members']} designs qualified, "
+            f"{sum(1 for r in hh if r['qualified'] is True)} of the {len(hh)} H∞/H2 members "
+            "among them")
+
+
+@fragment("refute-criterion", _REFUTE)
+def _refute_criterion(res: dict) -> str:
+    c = res["criterion"]
+    rel = re.search(r"within ([\d.]+) relative", c["simulation"])
+    within = f"{100 * float(rel.group(1)):g} %" if rel else c["simulation"]
+    return (f"its {c['t_end_s']:g} s simulations on τ_m ∈ "
+            f"{{{', '.join(_frac(t) for t in c['tau_grid_s'])}}} s are stable, keep contact "
+            f"and agree within {within} at half the step")
+
+
+@fragment("refute-beat", _REFUTE)
+def _refute_beat(res: dict) -> str:
+    return f"lower by more than {100 * res['criterion']['beat_rtol']:g} %"

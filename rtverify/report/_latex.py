@@ -223,6 +223,9 @@ def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: 
     size : str, optional
         A font-size command for the table body, e.g. ``"small"`` or ``"footnotesize"``.
     placement : str
+        Float placement (``"htbp"``, ``"H"``, ...), or ``"longtable"`` for a table in the
+        text flow that breaks across pages (needs the ``longtable`` package; no float, so
+        no page is left part-empty before a long table).
     colspec : str, optional
         Override the column specification (e.g. with ``p{}`` columns for long text).
     groups : sequence of (str, DataFrame), optional
@@ -239,7 +242,8 @@ def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: 
     Returns
     -------
     str
-        A complete ``table`` environment (needs ``booktabs`` and ``siunitx``).
+        A complete ``table`` environment, or a ``longtable`` (needs ``booktabs`` and
+        ``siunitx``).
     """
     n = len(columns)
     frames = [df] if groups is None else [g for _, g in groups]
@@ -281,13 +285,22 @@ def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: 
             else:
                 specs.append(c.align)
         colspec = "".join(specs)
-    lines = [rf"\begin{{table}}[{placement}]", r"\centering"]
-    if size:
-        lines.append("\\" + size)
-    lines += [rf"\caption{{{caption}}}", rf"\label{{{label}}}"]
-    if fit_width:
-        lines.append(r"\resizebox{\ifdim\width>\linewidth\linewidth\else\width\fi}{!}{%")
-    lines += [rf"\begin{{tabular}}{{{colspec}}}", r"\toprule"]
+    long = placement == "longtable"
+    if long and fit_width:
+        raise ValueError("`fit_width` needs a floating table, not placement='longtable'")
+    if long:        # in the text flow, broken across pages (no float left behind)
+        lines = [r"\begingroup"] + (["\\" + size] if size else [])
+        lines += [rf"\begin{{longtable}}{{{colspec}}}",
+                  rf"\caption{{{caption}}}\label{{{label}}}\\", r"\toprule"]
+    else:
+        lines = [rf"\begin{{table}}[{placement}]", r"\centering"]
+        if size:
+            lines.append("\\" + size)
+        lines += [rf"\caption{{{caption}}}", rf"\label{{{label}}}"]
+        if fit_width:
+            lines.append(r"\resizebox{\ifdim\width>\linewidth\linewidth\else\width\fi}"
+                         r"{!}{%")
+        lines += [rf"\begin{{tabular}}{{{colspec}}}", r"\toprule"]
     if header_groups:
         if sum(k for _, k in header_groups) != n:
             raise ValueError(f"`header_groups` must span the {n} columns, got "
@@ -301,17 +314,23 @@ def latex_table(df: pd.DataFrame | None, columns: Sequence[Column], *, caption: 
             j += k
         lines += [" & ".join(cells) + r" \\", " ".join(rules)]
     lines += [" & ".join(c.head() for c in columns) + r" \\", r"\midrule"]
+    if long:
+        lines += [r"\endfirsthead",
+                  rf"\multicolumn{{{n}}}{{l}}{{\emph{{Table~\ref{{{label}}}, continued}}}} \\",
+                  r"\toprule", " & ".join(c.head() for c in columns) + r" \\", r"\midrule",
+                  r"\endhead"]
     for i, (title, rows) in enumerate(blocks):
         if title is not None:
             if i:
                 lines.append(r"\midrule")
             lines.append(rf"\multicolumn{{{n}}}{{l}}{{{title}}} \\")
         lines += [r if isinstance(r, str) else " & ".join(r) + r" \\" for r in rows]
-    lines += [r"\bottomrule", r"\end{tabular}" + ("}" if fit_width else "")]
+    lines += [r"\bottomrule", r"\end{longtable}" if long else
+              r"\end{tabular}" + ("}" if fit_width else "")]
     notes = [note] if note else []
     notes += [FLAG_NOTES[f] for f in ("c", "g", "div.", "n.c.") if f in used_flags]
     if notes:
         text = "; ".join(n.rstrip(". ") for n in notes) + "."
-        lines += [r"\par\smallskip", rf"{{\footnotesize {text}\par}}"]
-    lines += [r"\end{table}", ""]
+        lines += ([] if long else [r"\par\smallskip"]) + [rf"{{\footnotesize {text}\par}}"]
+    lines += [r"\endgroup" if long else r"\end{table}", ""]
     return "\n".join(lines)

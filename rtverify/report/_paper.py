@@ -356,5 +356,5 @@ def make_tables(results: pd.DataFrame, designs: pd.DataFrame, certified: pd.Data
         colspec=r">{\raggedright\arraybackslash}p{0.2\linewidth}"
                 r">{\raggedright\arraybackslash}p{0.53\linewidth}"
                 r">{\raggedright\arraybackslash}p{0.19\linewidth}",
-        size="footnotesize", placement="H"))
+        size="footnotesize", placement="longtable"))
     return out

@@ -228,9 +228,8 @@ def realistic_section(result: RealisticRefutation, source: str | None = None) ->
                      f"design: {who(bd)}. Best $H_\\infty$/$H_2$: {who(bh)}. "
                      f"Dynamic controllers beat PD: \\textbf{{{_yes(v['dynamic_beats_pd'])}}}; "
                      f"$H_\\infty$/$H_2$ beat PD: \\textbf{{{_yes(v['hinf_h2_beats_pd'])}}}.")
-    lines += [""] + _flip_sentences(result) + ["", _ranking_table(s).replace(
-        "\\begin{table}[htbp]", "\\begin{table}[H]", 1), "",
-        _sensitivity_table(result).replace("\\begin{table}[htbp]", "\\begin{table}[H]", 1)]
+    lines += [""] + _flip_sentences(result) + ["", _ranking_table(s), "",
+        _sensitivity_table(result)]
     for stem, cap, lab in (
             ("realistic_pareto", "Worst-case RMS force error against the noise gain, one "
              "point per qualified design, one panel per sampling period; circled: the Pareto "

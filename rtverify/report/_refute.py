@@ -310,7 +310,7 @@ def latex_section(summary: dict, table: str = "", source: str | None = None) -> 
                   "sampling or actuator limit, which favours high-gain designs; the "
                   "equal-bandwidth ranking removes that advantage."]
     if table:
-        lines += ["", table.replace("\\begin{table}[htbp]", "\\begin{table}[H]", 1)]
+        lines += ["", table]
     lines += ["", "\\IfFileExists{refute_tau_max.pdf}{%", "\\begin{figure}[htbp]", "\\centering",
               "\\includegraphics{refute_tau_max}",
               "\\caption{Worst-case RMS normal force error over the $\\tau_m$ grid "
