@@ -143,3 +143,27 @@ def test_design_constants_recomputed_and_closed_forms():
     for end, kappa in (("worst", sl["kappa_min"]), ("best", sl["kappa_max"])):
         assert math.isclose(sl[f"ideal_pd_limit_400_{end}"], 400 + math.sqrt(400**2 + kappa),
                             rel_tol=1e-9)
+
+
+def test_stability_table_and_claims_carry_a_code_version(tmp_path):
+    """Fixture: the JSON of the stability table's run from older code makes the CSV tables
+    stale; a results file without a code version and without a reason is reported."""
+    for data in {f.data for f in FRAGMENTS.values() if f.data is not None}:
+        (tmp_path / data).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / data, tmp_path / data)
+    assert not stale_results_files(tmp_path)
+    for name in ("stability_table_timing.json", "claims.json"):
+        raw = json.loads((ROOT / "docs" / "data" / name).read_text())
+        assert raw["code_version"] == _docs.code_version(raw["modules"]), name
+    timing = tmp_path / _docs.CSV_VERSION[_docs._STAB]
+    raw = json.loads(timing.read_text())
+    raw["code_version"] = "0" * 64
+    timing.write_text(json.dumps(raw))
+    stale = stale_results_files(tmp_path)
+    assert len(stale) == 1 and "stability_table.csv" in stale[0], stale
+    claims = tmp_path / _docs._CLAIMS
+    raw = json.loads(claims.read_text())
+    del raw["code_version"]
+    claims.write_text(json.dumps(raw))
+    assert any("claims.json records no code version" in s for s in stale_results_files(tmp_path))
+    assert _docs._CLAIMS not in _docs.UNVERSIONED and _docs._STAB not in _docs.UNVERSIONED

@@ -197,6 +197,8 @@ UNVERSIONED = {
                                                 "recorded with it)",
     "paper/realistic/realistic_summary.json": "written by `rtverify refute`, which records "
                                               "the commit of its run (provenance)",
+    "paper/refute/refute_summary.json": "written by `rtverify refute`, which records the "
+                                        "commit of its run (provenance)",
     "paper/refute/refute_members.csv": "written by `rtverify refute`, whose "
                                        "refute_summary.json records the commit of its run",
     "docs/data/audit.json": "the audit of experiments/audit.py; CI re-runs every 20th "
@@ -227,8 +229,10 @@ def _version_problem(root: Path, data: str) -> str | None:
             f"{src} records no code version: write it with write_results_file(..., "
             "modules=...) (or give the reason it needs none in UNVERSIONED)")
     if raw["code_version"] != code_version(raw["modules"]):
-        return (f"{src}{' (and ' + data + ')' if src != data else ''} was written by older "
-                f"code; re-run `{raw['script']}` and `python experiments/update_docs.py`")
+        tables = sorted(c for c, j in CSV_VERSION.items() if j == src)
+        also = f" (and the tables of the same run, {', '.join(tables)})" if tables else ""
+        return (f"{src}{also} was written by older code; re-run `{raw['script']}` and "
+                "`python experiments/update_docs.py`")
     return None
 
 
@@ -876,17 +880,17 @@ NOT_A_RESULT = (
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
     (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
+    (r"∈\s*[{\[][^}\]\n]*[}\]](?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?",
+     "an input: the set or interval of values a criterion, sweep or configuration evaluates"),
+    (r"\b\d+(?=[α-ωπ])", "the integer coefficient of a formula (2ω0, 2πk)"),
+    (r"\b\d+(?:st|nd|rd)\b|\b\d+(?:st|nd|rd|th)(?=[ /-])", "an ordinal (2nd/3rd order)"),
 )
 _NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
 
 #: Parts of the docs not scanned (file, heading the part starts with, None: the whole file;
-#: the part ends at the next heading of the same or a higher level): the refutation's
-#: write-up, whose table and verdict factors tests/test_readme_refute.py compares with the
-#: generated refutation table, and whose other numbers are still to be generated.
-NOT_SCANNED = (
-    ("docs/refute.md", None),
-    ("README.md", "## Refutation"),
-)
+#: the part ends at the next heading of the same or a higher level). None: the refutation's
+#: write-up, once exempt, is generated from paper/refute/ like the rest.
+NOT_SCANNED: tuple = ()
 
 
 def _without_code(text: str) -> str:
@@ -2048,7 +2052,6 @@ def _refute_fixed_order_bandwidth(res: dict) -> str:
     return f"ω_b ≈ {_sci1(float(f'{bw:.0e}'))} rad/s"
 
 
-@fragment("refute-counts", _REFUTE)
 def _refute_counts(res: dict) -> str:
     hh = _hh_members()
     return (f"{res['n_qualified']} of {res['n_members']} designs qualified, "
@@ -2069,3 +2072,227 @@ def _refute_criterion(res: dict) -> str:
 @fragment("refute-beat", _REFUTE)
 def _refute_beat(res: dict) -> str:
     return f"lower by more than {100 * res['criterion']['beat_rtol']:g} %"
+
+
+# ------------------------------------------------------- LMI synthesis at small ε and W2
+#: ``python experiments/lmi_small_eps.py --data docs/data/lmi_small_eps.json``.
+_SMALL = "docs/data/lmi_small_eps.json"
+
+
+def _rel_e(x: float) -> str:
+    return "—" if x is None else _e(x)
+
+
+@fragment("lmi-small-eps-table", _SMALL)
+def _lmi_small_eps_table(res: dict) -> str:
+    lines = ["| ε = w2 | ρ/ρ* | plant | γ* Riccati | certified γ | closed-loop γ | certified − γ* "
+             "| closed loop − γ* | route |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in res["rows"]:
+        cl = r["gamma_closed_loop"]
+        lines.append(f"| {_e(r['eps_rel'])} | {r['rho_over_rho_star']:.2f} | {r['plant']} | "
+                     f"{r['gamma_riccati']:.7f} | {r['gamma_certified']:.7f} | "
+                     + ("—" if cl is None else f"{cl:.7f}") + f" | "
+                     f"{_rel_e(r['certified_over_riccati'])} | "
+                     f"{_rel_e(r['closed_loop_over_riccati'])} | {r['route']} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+def _span(xs, fmt="{:.1f}") -> str:
+    lo, hi = min(xs), max(xs)
+    return fmt.format(lo) if fmt.format(lo) == fmt.format(hi) else \
+        f"{fmt.format(lo)}–{fmt.format(hi)}"
+
+
+@fragment("lmi-small-eps-time", _SMALL)
+def _lmi_small_eps_time(res: dict) -> str:
+    rows = res["rows"]
+    return (f"{_span([r['cpu_s'] for r in rows])} s CPU ({_span([r['wall_s'] for r in rows])} s "
+            f"wall) per synthesis on {res['cores']} cores at load average "
+            f"{res['load_avg_1min_start']:.1f}–{res['load_avg_1min_end']:.1f}")
+
+
+@fragment("lmi-small-eps-balance", _SMALL)
+def _lmi_small_eps_balance(res: dict) -> str:
+    rows = res["rows"]
+    return (f"cond T = {_span([r['cond_T'] for r in rows], '{:.0f}')}, σ from 1 to "
+            f"{_sci(min(r['sigma_max'] for r in rows))}–{_sci(max(r['sigma_max'] for r in rows))}")
+
+
+@fragment("lmi-small-eps-precision", _SMALL)
+def _lmi_small_eps_precision(res: dict) -> str:
+    rows = res["rows"]
+    return (f"the solver margin ({_sci(min(r['cov_margin'] for r in rows))}–"
+            f"{_sci(max(r['cov_margin'] for r in rows))}) is far above the rounding of the "
+            f"transformed data (cond T ≤ {max(r['cond_T'] for r in rows):.0f}, cond W ≤ "
+            f"{_sci(max(r['cond_W'] for r in rows))})")
+
+
+@fragment("lmi-small-eps-within", _SMALL)
+def _lmi_small_eps_within(res: dict) -> str:
+    rows = [r for r in res["rows"] if r["plant"] == "design"]
+    d = [100 * r["certified_over_riccati"] for r in rows]
+    at = " and ".join(f"{x:g} ρ*" for x in sorted({r["rho_over_rho_star"] for r in rows}))
+    return f"{min(d):.2f}–{max(d):.2f} % at ρ = {at}"
+
+
+def _route_design(res: dict, route: str) -> dict:
+    ds = res["designs"]
+    keys = ("rho", "norm", "order", "bandwidth_over_omega0")
+    cells = {tuple(round(d[route][k], 6) for k in keys) for d in ds}
+    if len(cells) != 1:
+        raise ValueError(f"the {route} route's design differs between ω0: {sorted(cells)}")
+    return ds[0][route]
+
+
+@fragment("lmi-route-cells", _SMALL)
+def _lmi_route_cells(res: dict) -> str:
+    r = _route_design(res, "lmi")
+    return f"{r['rho']:.6f} | {r['norm']:.6f} | {r['order']} | {r['bandwidth_over_omega0']:.4f}"
+
+
+@fragment("lmi-route-k-diff", _SMALL)
+def _lmi_route_k_diff(res: dict) -> str:
+    band = {k: max(d["K_rel_diff_by_band_omega0"][k] for d in res["designs"])
+            for k in res["designs"][0]["K_rel_diff_by_band_omega0"]}
+    mid = band.pop("0.1-10")
+    return (f"K(jω) of the two differs by at most {100 * mid:.2f} % in 0.1–10 ω0 and "
+            f"{100 * max(band.values()):.1f} % in "
+            + " and ".join(k.replace("-", "–") + " ω0" for k in band))
+
+
+@fragment("lmi-route-time", _SMALL)
+def _lmi_route_time(res: dict) -> str:
+    ds = res["designs"]
+    return (f"An LMI design takes {_span([d['lmi']['cpu_s'] for d in ds], '{:.0f}')} s CPU "
+            f"(bisection plus two certified syntheses), a Riccati design "
+            f"{_span([d['riccati']['cpu_s'] for d in ds])} s (wall "
+            f"{_span([d['lmi']['wall_s'] for d in ds], '{:.0f}')} s and "
+            f"{_span([d['riccati']['wall_s'] for d in ds])} s at load average "
+            f"{res['load_avg_1min_start']:.1f}–{res['load_avg_1min_end']:.1f})")
+
+
+@fragment("refute-verdict-md", _REFUTE)
+def _refute_verdict_md(res: dict) -> str:
+    v, vb = res["verdict"], res["verdict_bandwidth"]
+    return (f"the best certified H∞/H2 design beats the best certified paper PD by a factor "
+            f"{v['factor']:.1f} in worst-case RMS force error "
+            f"({v['best_hinf_h2']['worst_rms_force_N']:.3f} vs "
+            f"{v['baseline']['worst_rms_force_N']:.2f} N), and by {vb['factor']:.2f} at equal "
+            f"bandwidth. {_refute_counts(res)[0].upper()}{_refute_counts(res)[1:]}")
+
+
+def _member_text(member_id: str) -> str:
+    return member_params_text(member_id)
+
+
+@fragment("refute-hh-details", _REFUTE)
+def _refute_hh_details(res: dict) -> str:
+    rows = load_results_file(ROOT / _REFUTE_MEMBERS)["rows"]
+    hh = [r for r in rows if r["family"] in ("hinf", "h2")]
+    uns = [r for r in hh if r["robust_status"] == "unstable"]
+    nc = [r for r in hh if r["robust_status"] == "not_certified"]
+    parts = []
+    for r in uns:
+        m = re.search(r"(\d+) right-half-plane root\(s\) at tau_m = ([\d.e-]+) s",
+                      str(r["robust_reason"]))
+        wit = (f": exact Routh count {m.group(1)} at τ_m = {_frac(float(m.group(2)))} s"
+               if m else "")
+        parts.append(f"`{r['candidate']}`, {_member_text(r['member_id'])}{wit}")
+    text = (f"Among the H∞/H2 members, {len(uns)} "
+            f"{'is' if len(uns) == 1 else 'are'} `unstable` ({'; '.join(parts)}), {len(nc)} "
+            "`not_certified`, frozen-stable on the whole box with the Lyapunov LMI just "
+            "infeasible in the affine P(θ, κ) family (best normalised strictness "
+            + ", ".join(f"{_sci_signed(_strictness(r['robust_reason']))} for "
+                        f"{_cand_label(r['candidate'])} ({_member_text(r['member_id'])})"
+                        for r in nc if _strictness(r["robust_reason"]) is not None) + ")")
+    cert = [r for r in hh if r["robust_status"] == "certified"]
+    nconv = sum(1 for r in cert if r["converged"] is False)
+    simbad = [r for r in cert if r["converged"] is not False and r["sim_ok"] is False]
+    text += (". That is conservatism of the Lyapunov family, not numerics: the solver returns "
+             "an accurate negative optimum. The other H∞/H2 exclusions are the simulation "
+             f"criterion ({nconv} not converged at half the step, {len(simbad)} unstable "
+             "simulation" + ("s" if len(simbad) != 1 else "")
+             + (" at " + ", ".join(_member_text(r["member_id"]) for r in simbad)
+                if simbad else "") + ")")
+    st = _counts(rows, "robust_status")
+    edge = [r["tau_max_s"] * 200 for r in rows if r["robust_status"] == "not_certified"
+            and r["family"] not in ("hinf", "h2") and r["tau_max_s"] == r["tau_max_s"]]
+    text += (f". Of all {len(rows)} members, {st.get('not_certified', 0)} end `not_certified`"
+             + (f" (PD-family members at the certified edge τ_max ≈ {min(edge):.3f}/200 s, "
+                "where the affine P(θ, κ) is just too restrictive)" if edge else "")
+             + f" and {st.get('unstable', 0)} `unstable`")
+    return text
+
+
+@fragment("refute-sim-rtol", _REFUTE)
+def _refute_sim_rtol(res: dict) -> str:
+    rel = re.search(r"within ([\d.]+) relative", res["criterion"]["simulation"])
+    return f"within {100 * float(rel.group(1)):g} %"
+
+
+@fragment("refute-cap-factor", _REFUTE)
+def _refute_cap_factor(res: dict) -> str:
+    base = next(r for r in res["ranking"] if _is_baseline(r, res))
+    return f"×{res['criterion']['bandwidth_cap_rad_s'] / base['bandwidth_rad_s']:.2f}"
+
+
+# ------------------------------------------------ the realistic scenario's configuration
+def _set(values, fmt=lambda v: f"{v:g}") -> str:
+    vs = sorted(set(values))
+    if len(vs) > 4 and all(math.isclose(b - a, vs[1] - vs[0]) for a, b in zip(vs, vs[1:])):
+        return f"{{{fmt(vs[0])}, {fmt(vs[1])}, …, {fmt(vs[-1])}}}"
+    return "{" + ", ".join(fmt(v) for v in vs) + "}"
+
+
+@fragment("realistic-conditions", _REAL)
+def _realistic_conditions(res: dict) -> str:
+    c = res["config"]
+    k0 = 1e6                                   # the paper's K_e (Table 1), the law's nominal
+    sim = c["simulation"]
+    lim = c["torque_limit"]
+    return (f"true stiffness K_e ∈ {_set([k / k0 for k in c['stiffness_N_per_m']])}·10⁶ N/m "
+            "while the law keeps the nominal value (its −K_e⁻¹ scaling and the compensation); "
+            f"τ_m ∈ {_set(c['tau_m_s'], _frac)} s; the force controller runs at T_s ∈ "
+            f"{_set(c['sample_period_s'], _frac)} s with zero-order hold and a computation "
+            f"delay of {c['delay_samples']} sample{'s' if c['delay_samples'] != 1 else ''}, "
+            f"discretised by {c['discretisation'].capitalize()}'s transform prewarped at the "
+            f"design's closed-loop bandwidth ω_b (at most {c['prewarp_cap']:g}·π/T_s; an ideal "
+            "derivative is the backward difference); the rest of the law stays continuous; "
+            f"force-sensor noise σ ∈ {_set(c['noise_std_N'])} N on each Cartesian component of "
+            "the measured F_e, one reading per sample (held over T_s), seeds "
+            f"{_set(c['seeds'])}; drive limits {lim[0]:g} N (prismatic) and {lim[1]:g} N·m "
+            f"(rotational), saturated samples counted; {sim['t_end_s']:g} s simulated, RMS over "
+            f"[{sim['t_metric_start_s']:g}, {sim['t_end_s']:g}] s, nominal step "
+            f"{_sci1(sim['dt_s'])} s aligned to the sampling instants")
+
+
+@fragment("realistic-screen", _REAL)
+def _realistic_screen(res: dict) -> str:
+    t = res["config"]["tau_m_s"]               # the screen's τ_m: the ends and the midpoint
+    taus = [min(t), 0.5 * (min(t) + max(t)), max(t)]
+    return (f"τ_m ∈ {_set(taus, _frac)} s × the {len(res['config']['stiffness_N_per_m'])}"
+            f" K_e × {res['config']['kappa_points']} configurations κ' per K_e")
+
+
+def _grid(c: dict, cand: str, key: str, fmt=lambda v: f"{v:g}") -> str:
+    return _set([m[key] for m in c["candidates"][cand]], fmt)
+
+
+@fragment("realistic-candidates", _REAL)
+def _realistic_candidates(res: dict) -> str:
+    c = res["config"]
+    pl = c["candidates"]["pd_lag"][0]
+    ms = f"{1e3 * c['candidates']['hinf_nominal_lag'][0]['tau_design_s']:g} ms"
+    return (f"PD (paper) ω0 ∈ {_grid(c, 'pd', 'omega0_rad_s')} rad/s × δ ∈ "
+            f"{_grid(c, 'pd', 'delta_rad_s', _sci1)} rad/s (a lower δ filters noise); PD × lag "
+            f"ω0 ∈ {_grid(c, 'pd_lag', 'omega0_rad_s')} (zero {pl['zero_ratio']:g} ω0, boost "
+            f"{pl['boost']:g}); H∞ lag cover ω0 ∈ {_grid(c, 'hinf_lag_cover', 'omega0_rad_s')} "
+            f"with the cover τ_c ∈ {_grid(c, 'hinf_lag_cover', 'tau_cover_s', lambda v: f'{1e3 * v:g}')}"
+            f" ms; H∞ with the lag in the design plant ω0 ∈ "
+            f"{_grid(c, 'hinf_nominal_lag', 'omega0_rad_s')} (τ_d = {ms}); H2 lag cover ω0 ∈ "
+            f"{_grid(c, 'h2_lag_cover', 'omega0_rad_s')}")
+
+
+@fragment("realistic-beat", _REAL)
+def _realistic_beat(res: dict) -> str:
+    return f"below {1 - res['config']['beat_rtol']:.2f} ×"
