@@ -13,7 +13,7 @@ from rtverify.report._docs import (HAND_TYPED, hand_typed_numbers, new_hand_type
                                    read_hand_typed, shrink_hand_typed)
 
 #: Entries of docs/data/hand_typed_numbers.txt at most (lower it when lines are generated).
-MAX_LISTED = 320
+MAX_LISTED = 221
 
 
 def test_no_new_hand_typed_number():
@@ -42,6 +42,16 @@ def test_the_list_only_shrinks():
     ("ρ* = 0.762841", True),                              # ρ* is a result, not an input
     ("an altered <!-- x -->846<!-- /x --> in a fragment", False),
     ("`--omega0 400` in code", False),
+    ("the residual (1 − L) F_e and the bound 2/τ_m", False),   # constants of a formula
+    ("d_{j−1} and |e_F(t) − e_F(t − 1 s)|", False),
+    ("p(0) ≠ 0 and X ⪰ 0, T_s → 0", False),                  # comparisons with 0 and 1
+    ("K_e ∈ {0.3, 1, 3}·10⁶ N/m and σ ∈ {0.1, 0.5, 2} N", False),  # the evaluated values
+    ("2nd/3rd order at 2πk rad/s", False),
+    ("the paper's ω0 ≈ 800 rad/s limit", False),
+    ("poles from −10⁶ to −10⁻³ 1/s", True),                  # a result next to a word
+    ("the limit is 903.9 ± 0.1 rad/s", True),
+    ("agree to 0.1 rad/s at 1/800 s", True),
+    ("within 2 % at half the step", True),
 ])
 def test_the_scanner(line, found):
     assert bool(hand_typed_numbers(line + "\n")) is found
@@ -61,10 +71,15 @@ def test_a_hand_typed_number_fails_and_a_generated_one_shrinks_the_list(tmp_path
     assert not new_hand_typed(tmp_path)
     readme.write_text(text.replace("## Command line", "## Command line\n\nIt takes 3.7 s.\n", 1))
     assert new_hand_typed(tmp_path) == ["README.md: It takes 3.7 s."]
-    listed = [ln for ln in read_hand_typed(tmp_path) if ln.startswith("README.md: ")]
-    line = listed[0].split(": ", 1)[1]
-    old = next(ln for ln in text.splitlines() if " ".join(ln.split()) == line)
-    readme.write_text(text.replace(old, "<!-- n -->" + old + "<!-- /n -->", 1))
+    readme.write_text(text)
+    listed = read_hand_typed(tmp_path)
+    if not listed:                      # nothing left to generate: the fixture lists one
+        pytest.skip("docs/data/hand_typed_numbers.txt is empty")
+    name, line = listed[0].split(": ", 1)
+    doc = tmp_path / name
+    dtext = doc.read_text()
+    old = next(ln for ln in dtext.splitlines() if " ".join(ln.split()) == line)
+    doc.write_text(dtext.replace(old, "<!-- n -->" + old + "<!-- /n -->", 1))
     assert shrink_hand_typed(tmp_path) == 1
     assert len(read_hand_typed(tmp_path)) == len(read_hand_typed()) - 1
     assert not new_hand_typed(tmp_path)

@@ -863,11 +863,14 @@ def _sampled_limits_simulated(res: dict) -> str:
 #: hand-typed number: ``hand_typed_numbers`` finds it, and the docs test fails on one that is
 #: not in the (shrinking) list of those not yet generated.
 NOT_A_RESULT = (
+    (r"(?:[\w'α-ωΑ-Ω∞]+\s*)?∈\s*[{\[][^}\]\n]*[}\]](?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?",
+     "an input: the set or interval of values a criterion, sweep or configuration evaluates"),
     (r"(?:Sec(?:tion)?s?\.?|§|Figs?\.|Tables?|[Ee]qs?\.|formula|[Ee]quation|item|claim)\s*"
      r"\(?\d+(?:\.\d+)*\)?(?:\s*(?:[–-]|and|,)\s*\d+(?:\.\d+)*)*",
      "a reference to a section, figure, table, equation or list item"),
     (r"^\s*(?:#+\s*)?\d+(?:\.\d+)*\.\s", "the number of a heading or of a list item"),
-    (r"(?:Python|pydantic|numba|PEP|v)\s*[≥>=]*\s*\d+(?:\.\d+)*", "a version or a PEP"),
+    (r"(?:Python|pydantic|numba|PEP|GPL-|v)\s*[≥>=]*\s*\d+(?:\.\d+)*",
+     "a version, a licence version or a PEP"),
     (r"\b[A-Z][a-zà-ÿ]+,? (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
     (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
@@ -880,9 +883,13 @@ NOT_A_RESULT = (
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
     (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
-    (r"∈\s*[{\[][^}\]\n]*[}\]](?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?",
-     "an input: the set or interval of values a criterion, sweep or configuration evaluates"),
+    (r"paper's (?:ω0 ≈ )?800(?: rad/s)?", "the paper's reported limit (a quotation)"),
     (r"\b\d+(?=[α-ωπ])", "the integer coefficient of a formula (2ω0, 2πk)"),
+    (r"(?<![\d.·⁰¹²³⁴⁵⁶⁷⁸⁹])\d+(?:[/−+^]| [/−+^] )(?=[A-Za-zα-ωΑ-Ω(√|])"
+     r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d.·])",
+     "a constant of a formula (2/τ_m, 1 − L, s + 1, d_{j−1}, the unit 1/s)"),
+    (r"[<>≤≥≠⪰⪯≻≺≫≪→]\s*[01](?![\d.·/⁰¹²³⁴⁵⁶⁷⁸⁹]|,\d)",
+     "a comparison with zero or one in a formula (≥ 0, ≻ 0, ≫ 1, T_s → 0)"),
     (r"\b\d+(?:st|nd|rd)\b|\b\d+(?:st|nd|rd|th)(?=[ /-])", "an ordinal (2nd/3rd order)"),
 )
 _NOT_A_RESULT = re.compile("|".join(f"(?:{p})" for p, _ in NOT_A_RESULT), re.M)
@@ -2296,3 +2303,89 @@ def _realistic_candidates(res: dict) -> str:
 @fragment("realistic-beat", _REAL)
 def _realistic_beat(res: dict) -> str:
     return f"below {1 - res['config']['beat_rtol']:.2f} ×"
+
+
+# ------------------------------------------------- constants and defaults: one registry
+def _rk4_real_axis_limit() -> float:
+    """Where RK4's stability polynomial 1 + z + z²/2 + z³/6 + z⁴/24 has modulus 1 on the
+    negative real axis (the end of its stability interval)."""
+    import numpy as np
+
+    roots = np.roots([1 / 24, 1 / 6, 1 / 2, 1, 0])          # R(z) − 1 = 0
+    roots2 = np.roots([1 / 24, 1 / 6, 1 / 2, 1, 2])         # R(z) + 1 = 0
+    real = [r.real for r in np.concatenate([roots, roots2]) if abs(r.imag) < 1e-9 and r.real < 0]
+    return -max(real)
+
+
+def _attr(module: str, name: str):
+    import importlib
+
+    obj = importlib.import_module(module)
+    for part in name.split("."):
+        obj = obj() if part == "()" else getattr(obj, part)
+    return obj
+
+
+#: Fragments that print a constant or default of the current code (no results file):
+#: name -> (module, attribute path, formatter). ``"()"`` in the path calls the object
+#: (``SimulationOptions.().step_rtol`` is the default ``step_rtol``).
+CODE_CONSTANTS = {
+    "sim-rate-form-ratio": ("rtverify.simulate._simulate", "RATE_FORM_RATIO", _sci1),
+    "sim-max-coefficient": ("rtverify.simulate._simulate", "MAX_COEFFICIENT", _sci1),
+    "sim-lag-step-bound": ("rtverify.simulate._simulate", "LAG_STEP_BOUND",
+                           lambda v: f"h ≤ {v:g} τ_m"),
+    "sim-step-rtol": ("rtverify.simulate", "SimulationOptions.().step_rtol", _sci1),
+    "rk4-real-axis-limit": ("rtverify.report._docs", "_rk4_real_axis_limit.()",
+                            lambda v: f"{v:.3f}"),
+}
+
+
+def _constant_renderer(module: str, path: str, fmt):
+    def render(res: dict) -> str:
+        return fmt(_attr(module, path))
+    return render
+
+
+for _name, (_mod, _path, _fmt) in CODE_CONSTANTS.items():
+    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+
+
+@fragment("design-orders-readme", "docs/data/design_table.json")
+def _design_orders_readme(res: dict) -> str:
+    h, g = _design_row(res, "hinf"), _design_row(res, "h2")
+    return (f"H∞ full order {h['order'] + 1} (the plant's and W1's states) of which one pole "
+            f"runs to −∞ at the optimum (ρ(X∞Y∞) → γ²), leaving {h['order']}; H2 order "
+            f"{g['order']} with no cancellation")
+
+
+@fragment("design-defaults-eps", None)
+def _design_defaults_eps(res: dict) -> str:
+    from rtverify.design._weights import DEFAULT_EPS_REL
+
+    return f"The default {_sci1(DEFAULT_EPS_REL)} (relative)"
+
+
+@fragment("lmi-route-rho-diff", _SMALL)
+def _lmi_route_rho_diff(res: dict) -> str:
+    a, b = _route_design(res, "lmi"), _route_design(res, "riccati")
+    return f"{abs(100 * (a['rho'] / b['rho'] - 1)):.2f} %"
+
+
+@fragment("lmi-route-k-mid", _SMALL)
+def _lmi_route_k_mid(res: dict) -> str:
+    return (f"{100 * max(d['K_rel_diff_by_band_omega0']['0.1-10'] for d in res['designs']):.2f} %"
+            " of the Riccati design in 0.1–10 ω0")
+
+
+@fragment("lmi-route-cost", _SMALL)
+def _lmi_route_cost(res: dict) -> str:
+    a, b = _route_design(res, "lmi"), _route_design(res, "riccati")
+    ratio = (sum(d["lmi"]["cpu_s"] for d in res["designs"])
+             / sum(d["riccati"]["cpu_s"] for d in res["designs"]))
+    return (f"at full order {a['order']} and ≈ {ratio:.0f}× the CPU time; the production designs "
+            f"keep the Riccati route (order {b['order']} after the vanishing pole)")
+
+
+@fragment("hinf-riccati-order", _SMALL)
+def _hinf_riccati_order(res: dict) -> str:
+    return f"order {_route_design(res, 'riccati')['order']}"
