@@ -874,9 +874,12 @@ NOT_A_RESULT = (
     (r"\b[A-Z][a-zà-ÿ]+,? (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
     (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
-    (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel)\s*(?:=|∈|≤|≥)\s*[{\[]?\s*"
-     r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
-     r"(?:\s*(?:,|…)\s*(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?))*\s*[}\]]?",
+    (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel|back-offs?|ε, w2|ε = w2)"
+     r"\s*(?:=|∈|≤|≥)?\s*[{\[]?\s*"
+     r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:[eE][−-]?\d+)?"
+     r"(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
+     r"(?:\s*(?:,|…|/)\s*(?:\d+(?:\.\d+)?\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+"
+     r"|\d+(?:\.\d+)?(?:[eE][−-]?\d+)?))*\s*[}\]]?",
      "an input: the value of a parameter at which something is evaluated"),
     (r"\b1/\d{3}\b", "a drive time constant τ_m = 1/800 … 1/200 s (an input of the paper)"),
     (r"[A-Za-zα-ωΑ-Ω_∞]+\d+|\b[A-Z]+-\d+\b", "part of a name (ω0, θ2, W2, H2, m1, x1, SHA-256)"),
@@ -884,6 +887,8 @@ NOT_A_RESULT = (
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
     (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
     (r"paper's (?:ω0 ≈ )?800(?: rad/s)?", "the paper's reported limit (a quotation)"),
+    (r"(?<![\d.])(?:0\.01|0\.1|1|10|100)(?:\s*[–-]\s*(?:0\.1|1|10|100))?\s?ω0\b",
+     "a decade band of ω/ω0 at which K(jω) is compared (an input of the comparison)"),
     (r"\b\d+(?=[α-ωπ])", "the integer coefficient of a formula (2ω0, 2πk)"),
     (r"(?<![\d.·⁰¹²³⁴⁵⁶⁷⁸⁹])\d+(?:[/−+^]| [/−+^] )(?=[A-Za-zα-ωΑ-Ω(√|])"
      r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d.·])",
@@ -2389,3 +2394,66 @@ def _lmi_route_cost(res: dict) -> str:
 @fragment("hinf-riccati-order", _SMALL)
 def _hinf_riccati_order(res: dict) -> str:
     return f"order {_route_design(res, 'riccati')['order']}"
+
+
+def _param_default(module: str, func: str, param: str):
+    import inspect
+
+    return inspect.signature(_attr(module, func)).parameters[param].default
+
+
+CODE_CONSTANTS.update({
+    "claims-perceptible": ("rtverify.study._claims", "_PERCEPTIBLE_PCT", lambda v: f"{v:g} %"),
+    "max-rho-rtol": ("rtverify.report._docs", "_max_rho_rtol.()", _sci1),
+})
+
+
+def _max_rho_rtol() -> float:
+    return _param_default("rtverify.design._design", "max_rho", "rtol")
+
+
+for _name in ("claims-perceptible", "max-rho-rtol"):
+    _mod, _path, _fmt = CODE_CONSTANTS[_name]
+    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+
+
+#: Cells of the design table quoted in docs/design.md: name -> (design, text template).
+DESIGN_CELLS = {
+    "design-order-pd": ("pd", "order {order} → dimension {dimension}"),
+    "design-order-hinf": ("hinf", "order **{order} → dimension {dimension}**"),
+    "design-order-hinf-full": ("hinf", "order {full_order}"),
+    "design-order-h2": ("h2", "order {order}"),
+}
+
+
+def _design_cell_renderer(kind: str, template: str):
+    def render(res: dict) -> str:
+        r = dict(_design_row(res, kind))
+        r["full_order"] = r["order"] + 1          # before the vanishing pole is removed
+        return template.format(**r)
+    return render
+
+
+for _name, (_kind, _tpl) in DESIGN_CELLS.items():
+    FRAGMENTS[_name] = Fragment(_name, "docs/data/design_table.json",
+                                _design_cell_renderer(_kind, _tpl))
+
+
+@fragment("lmi-rho-bisection-table", _BLMI)
+def _lmi_rho_bisection_table(res: dict) -> str:
+    lines = ["| ε = w2 | ρ LMI | ρ Riccati | difference | solves | final controller |",
+             "|---|---|---|---|---|---|"]
+    for k in _LMI_RUNS:
+        b, p = res[k]["bisection"], res[k]["plant"]
+        d = 100 * (b["rho_max_lmi"] / b["rho_max_riccati"] - 1)
+        lines.append(f"| {_e(p['eps'])} | {b['rho_max_lmi']:.6f} | {b['rho_max_riccati']:.6f} | "
+                     f"{d:+.3f} % | {b['solves']} | {b['final_status']} |".replace("-", "−")
+                     .replace("|−−−|", "|---|"))
+    return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("sens-mid-band", _SENS)
+def _sens_mid_band(res: dict) -> str:
+    s = eps_w2_summary(res)
+    i = next(k for k, (lo, hi) in enumerate(res["bands_rel"]) if lo <= 1.0 <= hi)
+    return f"≤ {max(s['eps_rel']['band_magnitude_pct'][i], s['w2_rel']['band_magnitude_pct'][i]):.1f} %"
