@@ -886,6 +886,10 @@ NOT_A_RESULT = (
     (r"\b\d+-(?:core|digit|bit|state|periodic|th)\b|\b2 s\b|\b2 cores\b",
      "a count or duration that names the set-up (the 2 s simulation, a 2-core machine)"),
     (r"\b(?:exit|status) 2\b", "the CLI's exit status for bad input (its contract)"),
+    (r"arXiv:\d+\.\d+", "an arXiv identifier (a citation)"),
+    (r"(?:Lett\.|TAC|IJRNC)\s*\d+(?:\(\d+\))?|\b(?:Thm|Theorem|Lemma)\s*\d+(?:\.\d+)*"
+     r"|\b(?:19|20)\d\d(?=[);])", "a citation: journal volume, theorem, year"),
+    (r"\b\d+\s?×\s?\d+\b(?!\s?(?:%|s\b|ms|rad))", "the size of a matrix or a grid (3×3 block, 9 × 9)"),
     (r"paper's (?:ω0 ≈ )?800(?: rad/s)?", "the paper's reported limit (a quotation)"),
     (r"(?<![\d.])(?:0\.01|0\.1|1|10|100)(?:\s*[–-]\s*(?:0\.1|1|10|100))?\s?ω0\b",
      "a decade band of ω/ω0 at which K(jω) is compared (an input of the comparison)"),
@@ -893,7 +897,7 @@ NOT_A_RESULT = (
     (r"(?<![\d.·⁰¹²³⁴⁵⁶⁷⁸⁹])\d+(?:[/−+^]| [/−+^] )(?=[A-Za-zα-ωΑ-Ω(√|])"
      r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d.·])",
      "a constant of a formula (2/τ_m, 1 − L, s + 1, d_{j−1}, the unit 1/s)"),
-    (r"[<>≤≥≠⪰⪯≻≺≫≪→]\s*[01](?![\d.·/⁰¹²³⁴⁵⁶⁷⁸⁹]|,\d)",
+    (r"[<>≤≥≠⪰⪯≻≺≫≪→]\s*[01](?![\d·/⁰¹²³⁴⁵⁶⁷⁸⁹]|[.,]\d)",
      "a comparison with zero or one in a formula (≥ 0, ≻ 0, ≫ 1, T_s → 0)"),
     (r"\b\d+(?:st|nd|rd)\b|\b\d+(?:st|nd|rd|th)(?=[ /-])", "an ordinal (2nd/3rd order)"),
 )
@@ -2457,3 +2461,35 @@ def _sens_mid_band(res: dict) -> str:
     s = eps_w2_summary(res)
     i = next(k for k, (lo, hi) in enumerate(res["bands_rel"]) if lo <= 1.0 <= hi)
     return f"≤ {max(s['eps_rel']['band_magnitude_pct'][i], s['w2_rel']['band_magnitude_pct'][i]):.1f} %"
+
+
+def _e_plain(x: float) -> str:
+    """1e−10 style for the lmi library's constants (as docs/lmi.md writes them)."""
+    return _e(x)
+
+
+CODE_CONSTANTS.update({
+    "lmi-default-margin": ("lmi.certificate", "DEFAULT_MARGIN", _e_plain),
+    "lmi-exact-max-size": ("lmi.certificate", "EXACT_MAX_SIZE", lambda v: f"{v}"),
+    "lmi-sdp-strictness": ("lmi._synthesis_common", "SDP_STRICTNESS", _e_plain),
+    "lmi-xy-bound": ("lmi._synthesis_common", "XY_BOUND", lambda v: f"X, Y ⪯ {_sci1(v)} I"),
+    "lmi-max-abs-entry": ("lmi.norms", "MAX_ABS_ENTRY", lambda v: f"1e{math.log10(v):.0f}"),
+    "lmi-beta-factor": ("lmi._balanced", "BETA_FACTOR", lambda v: f"{v:g}"),
+    "lmi-normalised-bound": ("lmi._balanced", "NORMALISED_BOUND",
+                             lambda v: f"X̃, Ỹ ⪯ {v:g} I"),
+})
+for _name in ("lmi-default-margin", "lmi-exact-max-size", "lmi-sdp-strictness", "lmi-xy-bound",
+              "lmi-max-abs-entry", "lmi-beta-factor", "lmi-normalised-bound"):
+    _mod, _path, _fmt = CODE_CONSTANTS[_name]
+    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+
+
+@fragment("bench-lmi-plant", _BLMI)
+def _bench_lmi_plant(res: dict) -> str:
+    p = res[_LMI_RUNS[0]]["plant"]
+    return f"ω0 = {p['omega0_rad_s']:g} rad/s, ρ = {p['rho']:g}, {p['states']} states"
+
+
+@fragment("lmi-route-order", _SMALL)
+def _lmi_route_order(res: dict) -> str:
+    return f"order {_route_design(res, 'lmi')['order']}"
