@@ -863,7 +863,7 @@ def _sampled_limits_simulated(res: dict) -> str:
 #: hand-typed number: ``hand_typed_numbers`` finds it, and the docs test fails on one that is
 #: not in the (shrinking) list of those not yet generated.
 NOT_A_RESULT = (
-    (r"(?:[\w'α-ωΑ-Ω∞]+\s*)?∈\s*[{\[][^}\]\n]*[}\]](?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?",
+    (r"(?:[\w'α-ωΑ-Ω∞]+\s*)?(?:∈|\bin)\s*[{\[][^}\]\n]*[}\]](?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?",
      "an input: the set or interval of values a criterion, sweep or configuration evaluates"),
     (r"(?:Sec(?:tion)?s?\.?|§|Figs?\.|Tables?|[Ee]qs?\.|formula|[Ee]quation|item|claim)\s*"
      r"\(?\d+(?:\.\d+)*\)?(?:\s*(?:[–-]|and|,)\s*\d+(?:\.\d+)*)*",
@@ -874,7 +874,7 @@ NOT_A_RESULT = (
     (r"\b[A-Z][a-zà-ÿ]+,? (?:19|20)\d\d\b", "the year of a cited publication"),
     (r"\(\d+[a-z]?\)", "an equation number of the paper"),
     (r'"[^"\n]*"|“[^”\n]*”', "a quotation (of the paper)"),
-    (r"(?:ω0|τ_m|θ2|δ|ε|W2|w2|m1|m3|γ|dt|T_s|K_e|eps_rel|w2_rel|back-offs?|ε, w2|ε = w2)"
+    (r"(?:ω0|τ_m|θ1|θ2|δ|ε|W2|w2|m1|m3|γ|ρ|dt|T_s|K_e|eps_rel|w2_rel|back-offs?|ε, w2|ε = w2)"
      r"\s*(?:=|∈|≤|≥)?\s*[{\[]?\s*"
      r"(?:10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+|1/\d+|\d+(?:\.\d+)?(?:[eE][−-]?\d+)?"
      r"(?:\s*·\s*10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)"
@@ -897,7 +897,7 @@ NOT_A_RESULT = (
     (r"(?<![\d.·⁰¹²³⁴⁵⁶⁷⁸⁹])\d+(?:[/−+^]| [/−+^] )(?=[A-Za-zα-ωΑ-Ω(√|])"
      r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d.·])",
      "a constant of a formula (2/τ_m, 1 − L, s + 1, d_{j−1}, the unit 1/s)"),
-    (r"[<>≤≥≠⪰⪯≻≺≫≪→]\s*[01](?![\d·/⁰¹²³⁴⁵⁶⁷⁸⁹]|[.,]\d)",
+    (r"[<>≤≥≠⪰⪯≻≺≫≪→=]\s*[01](?![\d·/⁰¹²³⁴⁵⁶⁷⁸⁹]|[.,]\d)",
      "a comparison with zero or one in a formula (≥ 0, ≻ 0, ≫ 1, T_s → 0)"),
     (r"\b\d+(?:st|nd|rd)\b|\b\d+(?:st|nd|rd|th)(?=[ /-])", "an ordinal (2nd/3rd order)"),
 )
