@@ -13,7 +13,7 @@ from rtverify.report._docs import (HAND_TYPED, hand_typed_numbers, new_hand_type
                                    read_hand_typed, shrink_hand_typed)
 
 #: Entries of docs/data/hand_typed_numbers.txt at most (lower it when lines are generated).
-MAX_LISTED = 59
+MAX_LISTED = 9
 
 
 def test_no_new_hand_typed_number():

@@ -2493,3 +2493,34 @@ def _bench_lmi_plant(res: dict) -> str:
 @fragment("lmi-route-order", _SMALL)
 def _lmi_route_order(res: dict) -> str:
     return f"order {_route_design(res, 'lmi')['order']}"
+
+
+def _claims_thresholds() -> str:
+    from rtverify.study._claims import _APPROX, _SEVERAL
+
+    return (f'"several" = [{_SEVERAL[0]:g}, {_SEVERAL[1]:g}); "≈" = ratio within a factor '
+            f"{_APPROX[1]:g}")
+
+
+CODE_CONSTANTS.update({
+    "config-max-axis-values": ("rtverify.study._config", "MAX_AXIS_VALUES", _sci1),
+    "config-max-scenarios": ("rtverify.study._config", "MAX_SCENARIOS", _sci1),
+    "claims-thresholds": ("rtverify.report._docs", "_claims_thresholds.()", str),
+    "fig6-scale": ("rtverify.report._docs", "_fig6_scale.()", lambda v: f"{v:g}"),
+    "fig7-scale": ("rtverify.report._docs", "_fig7_scale.()", lambda v: f"{v:g} N"),
+})
+
+
+def _fig6_scale() -> float:
+    return _param_default("rtverify.report._figures", "figure_position_error_circle", "scale")
+
+
+def _fig7_scale() -> float:
+    return _param_default("rtverify.report._figures", "figure_force_error_circle",
+                          "force_scale_N")
+
+
+for _name in ("config-max-axis-values", "config-max-scenarios", "claims-thresholds",
+              "fig6-scale", "fig7-scale"):
+    _mod, _path, _fmt = CODE_CONSTANTS[_name]
+    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
