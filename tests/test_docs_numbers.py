@@ -12,8 +12,8 @@ from rtverify.report import _docs
 from rtverify.report._docs import (HAND_TYPED, hand_typed_numbers, new_hand_typed,
                                    read_hand_typed, shrink_hand_typed)
 
-#: Entries of docs/data/hand_typed_numbers.txt at most (lower it when lines are generated).
-MAX_LISTED = 9
+#: Entries of docs/data/hand_typed_numbers.txt at most (every number is generated now).
+MAX_LISTED = 0
 
 
 def test_no_new_hand_typed_number():
@@ -29,7 +29,7 @@ def test_no_new_hand_typed_number():
 def test_the_list_only_shrinks():
     listed = read_hand_typed()
     assert len(listed) <= MAX_LISTED, (len(listed), MAX_LISTED)
-    assert len(set(listed)) > 0.9 * len(listed)
+    assert len(set(listed)) == len(listed) or len(set(listed)) > 0.9 * len(listed)
 
 
 @pytest.mark.parametrize("line, found", [
@@ -57,9 +57,9 @@ def test_the_scanner(line, found):
     assert bool(hand_typed_numbers(line + "\n")) is found
 
 
-def test_a_hand_typed_number_fails_and_a_generated_one_shrinks_the_list(tmp_path, monkeypatch):
-    """Fixture: a copy of the docs with one number typed into the README and one listed line
-    turned into a fragment."""
+def test_a_hand_typed_number_fails_and_a_generated_one_shrinks_the_list(tmp_path):
+    """Fixture: a copy of the docs with one number typed into the README; listed, it passes;
+    turned into a fragment, its entry is dropped from the list."""
     import shutil
 
     (tmp_path / "docs" / "data").mkdir(parents=True)
@@ -69,17 +69,14 @@ def test_a_hand_typed_number_fails_and_a_generated_one_shrinks_the_list(tmp_path
     readme = tmp_path / "README.md"
     text = readme.read_text()
     assert not new_hand_typed(tmp_path)
-    readme.write_text(text.replace("## Command line", "## Command line\n\nIt takes 3.7 s.\n", 1))
+    typed = text.replace("## Command line", "## Command line\n\nIt takes 3.7 s.\n", 1)
+    readme.write_text(typed)
     assert new_hand_typed(tmp_path) == ["README.md: It takes 3.7 s."]
-    readme.write_text(text)
-    listed = read_hand_typed(tmp_path)
-    if not listed:                      # nothing left to generate: the fixture lists one
-        pytest.skip("docs/data/hand_typed_numbers.txt is empty")
-    name, line = listed[0].split(": ", 1)
-    doc = tmp_path / name
-    dtext = doc.read_text()
-    old = next(ln for ln in dtext.splitlines() if " ".join(ln.split()) == line)
-    doc.write_text(dtext.replace(old, "<!-- n -->" + old + "<!-- /n -->", 1))
+    listed = tmp_path / HAND_TYPED
+    before = read_hand_typed(tmp_path)
+    listed.write_text(listed.read_text() + "README.md: It takes 3.7 s.\n")
+    assert not new_hand_typed(tmp_path)
+    readme.write_text(typed.replace("It takes 3.7 s.", "<!-- n -->It takes 3.7 s.<!-- /n -->"))
     assert shrink_hand_typed(tmp_path) == 1
-    assert len(read_hand_typed(tmp_path)) == len(read_hand_typed()) - 1
+    assert read_hand_typed(tmp_path) == before
     assert not new_hand_typed(tmp_path)

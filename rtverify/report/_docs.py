@@ -895,7 +895,7 @@ NOT_A_RESULT = (
      "a decade band of ω/ω0 at which K(jω) is compared (an input of the comparison)"),
     (r"\b\d+(?=[α-ωπ])", "the integer coefficient of a formula (2ω0, 2πk)"),
     (r"(?<![\d.·⁰¹²³⁴⁵⁶⁷⁸⁹])\d+(?:[/−+^]| [/−+^] )(?=[A-Za-zα-ωΑ-Ω(√|])"
-     r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d.·])",
+     r"|(?<=[A-Za-zα-ωΑ-Ω)|_{²])(?:[/−+^]| [/−+^] )\d+(?![\d·]|\.\d)",
      "a constant of a formula (2/τ_m, 1 − L, s + 1, d_{j−1}, the unit 1/s)"),
     (r"[<>≤≥≠⪰⪯≻≺≫≪→=]\s*[01](?![\d·/⁰¹²³⁴⁵⁶⁷⁸⁹]|[.,]\d)",
      "a comparison with zero or one in a formula (≥ 0, ≻ 0, ≫ 1, T_s → 0)"),
@@ -2524,3 +2524,40 @@ for _name in ("config-max-axis-values", "config-max-scenarios", "claims-threshol
               "fig6-scale", "fig7-scale"):
     _mod, _path, _fmt = CODE_CONSTANTS[_name]
     FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+
+
+def _lmi_audit_module():
+    """tests/lmi/lmi_audit.py, the LMI audit's family and truth (loaded by path)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_lmi_audit", ROOT / "tests" / "lmi" /
+                                                  "lmi_audit.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _p10(e: float) -> str:
+    return _sci1(10.0 ** e)
+
+
+@fragment("lmi-audit-classes", None)
+def _lmi_audit_classes(res: dict) -> str:
+    a = _lmi_audit_module()
+    r = a.CLASS_LOG10_RANGES
+
+    def span(k):
+        return f"{_p10(r[k][0])} … {_p10(r[k][1])}"
+    return ("\n- random;\n"
+            f"- lightly damped (ζ = {span('lightly_damped')});\n"
+            f"- multi-time-scale (pole magnitudes {span('multi_scale')} rad/s);\n"
+            f"- near-unstable (least stable pole at −({span('near_unstable')})·‖A‖);\n"
+            f"- high feedthrough (‖D‖ {span('feedthrough')} × the dynamic gain);\n"
+            f"- non-normal (similarity with condition number {span('non_normal')}).\n\n"
+            f"Orders are 1–{a.MAX_ORDER}, with 1–{a.MAX_IO} inputs and outputs.\n")
+
+
+@fragment("lmi-audit-precision", None)
+def _lmi_audit_precision(res: dict) -> str:
+    bits = _lmi_audit_module().PREC_BITS
+    return f"{bits} bits (≈ {bits * math.log10(2):.0f} digits)"

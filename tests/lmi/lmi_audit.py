@@ -32,11 +32,19 @@ import numpy as np
 CLASSES = ("random", "lightly_damped", "multi_scale", "near_unstable", "feedthrough",
            "non_normal")
 PREC_BITS = 170
+#: Largest order and largest number of inputs and of outputs of a family member.
+MAX_ORDER, MAX_IO = 6, 3
+#: log10 ranges of each class's defining quantity (drawn uniformly in the exponent):
+#: damping ratio, pole magnitude (rad/s), least stable pole's distance to the axis relative
+#: to ||A||, ||D|| over the dynamic gain, condition number of the similarity.
+CLASS_LOG10_RANGES = {"lightly_damped": (-4, -2), "multi_scale": (-6, 6),
+                      "near_unstable": (-9, -5), "feedthrough": (1, 4), "non_normal": (2, 6)}
 
 
 # --------------------------------------------------------------------------- the family
 def _dims(rng):
-    return int(rng.integers(1, 7)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    return (int(rng.integers(1, MAX_ORDER + 1)), int(rng.integers(1, MAX_IO + 1)),
+            int(rng.integers(1, MAX_IO + 1)))
 
 
 def _schur_stable(rng, n, spread=3.0, margin=0.1):
@@ -65,20 +73,20 @@ def make_system(cls, rng):
         k = max(1, n // 2)
         blocks = []
         for _ in range(k):
-            z = 10 ** rng.uniform(-4, -2)
+            z = 10 ** rng.uniform(*CLASS_LOG10_RANGES["lightly_damped"])
             w = 10 ** rng.uniform(-1, 1)
             wd = w * math.sqrt(1 - z * z)
             blocks.append(np.array([[-z * w, wd], [-wd, -z * w]]))
         if n % 2 and n > 1:
             blocks.append(np.array([[-rng.uniform(0.1, 3)]]))
         if n == 1:
-            blocks = [np.array([[-10 ** rng.uniform(-4, -2)]])]
+            blocks = [np.array([[-10 ** rng.uniform(*CLASS_LOG10_RANGES["lightly_damped"])]])]
         A = _rotate(rng, np.block([[blocks[i] if i == j else np.zeros((blocks[i].shape[0],
                                    blocks[j].shape[0])) for j in range(len(blocks))]
                                    for i in range(len(blocks))]))
         n = A.shape[0]
     elif cls == "multi_scale":
-        mag = 10 ** rng.uniform(-6, 6, size=n)
+        mag = 10 ** rng.uniform(*CLASS_LOG10_RANGES["multi_scale"], size=n)
         A = np.diag(-mag)
         for i in range(n):
             for j in range(i + 1, n):
@@ -88,15 +96,17 @@ def make_system(cls, rng):
     elif cls == "near_unstable":
         A = _rotate(rng, _schur_stable(rng, n))
         ev = np.linalg.eigvals(A)
-        A = A - (ev.real.max() + 10 ** rng.uniform(-9, -5) * np.linalg.norm(A, 2)) * np.eye(n)
+        A = A - (ev.real.max() + 10 ** rng.uniform(*CLASS_LOG10_RANGES["near_unstable"])
+                 * np.linalg.norm(A, 2)) * np.eye(n)
     elif cls == "feedthrough":
         A = _rotate(rng, _schur_stable(rng, n))
-        D = D * 10 ** rng.uniform(1, 4) / max(np.linalg.norm(D, 2), 1e-3)
+        D = D * 10 ** rng.uniform(*CLASS_LOG10_RANGES["feedthrough"]) / max(np.linalg.norm(D, 2),
+                                                                             1e-3)
     elif cls == "non_normal":
         A0 = _schur_stable(rng, n)
         U, _ = np.linalg.qr(rng.normal(size=(n, n)))
         V, _ = np.linalg.qr(rng.normal(size=(n, n)))
-        s = np.logspace(0, rng.uniform(2, 6), n)
+        s = np.logspace(0, rng.uniform(*CLASS_LOG10_RANGES["non_normal"]), n)
         T = U @ np.diag(s) @ V.T
         Ti = V @ np.diag(1 / s) @ U.T
         B0, C0 = rng.normal(size=(n, m)), rng.normal(size=(p, n))
