@@ -132,3 +132,32 @@ def test_lmi_wheel_alone_installs_and_its_tests_pass(tmp_path):
                           cwd=run, env=env, capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     assert " passed" in proc.stdout
+
+
+def test_python_dash_m_runs_the_same_command_line(tmp_path):
+    """``python -m rtverify`` is the ``rtverify`` script: same JSON for one design, and the
+    same exit code 2 with a one-line error naming the option for a bad value."""
+    import json
+
+    from rtverify.cli import main
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    args = ["design", "--controller", "pd", "--omega0", "400", "--json"]
+    proc = subprocess.run([sys.executable, "-m", "rtverify", *args], capture_output=True,
+                          text=True, timeout=300, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    import contextlib
+    import io
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(args) == 0
+    by_module, in_process = json.loads(proc.stdout), json.loads(buf.getvalue())
+    for result in (by_module, in_process):
+        result.pop("wall_s")            # timing, and whether the design store was warm
+        result.pop("from_design_store")
+    assert by_module == in_process
+    bad = subprocess.run([sys.executable, "-m", "rtverify", "design", "--controller", "pd",
+                          "--omega0", "-1"], capture_output=True, text=True, timeout=300,
+                         env=env, cwd=tmp_path)
+    assert bad.returncode == 2
+    assert len(bad.stderr.strip().splitlines()) == 1 and "--omega0" in bad.stderr
