@@ -49,10 +49,10 @@ def _clip(x, L):
 
 
 @numba.njit(cache=True)
-def _derivative(tau1, tau2, Fe1, Fe2, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
+def _accelerations(f1, f2, Fe1, Fe2, y0, y1, y2, y3, P):
+    """(r̈, φ̈) of the RT robot under the drive forces (f1, f2) and the contact force
+    (Fe1, Fe2) in the world frame, at r = y0, φ = y1, ṙ = y2, φ̇ = y3."""
     th1, th2, th3 = P[0], P[1], P[2]
-    f1 = y4 if lag else tau1
-    f2 = y5 if lag else tau2
     r = y0
     c = math.cos(y1)
     sn = math.sin(y1)
@@ -60,6 +60,14 @@ def _derivative(tau1, tau2, Fe1, Fe2, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
     h22 = th1 * r * r - 2.0 * th2 * r + th3
     rdd = (f1 + c * Fe1 + sn * Fe2 + hc * y3 * y3) / th1
     phidd = (f2 + r * (c * Fe2 - sn * Fe1) - 2.0 * hc * y2 * y3) / h22
+    return rdd, phidd
+
+
+@numba.njit(cache=True)
+def _derivative(tau1, tau2, Fe1, Fe2, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
+    f1 = y4 if lag else tau1
+    f2 = y5 if lag else tau2
+    rdd, phidd = _accelerations(f1, f2, Fe1, Fe2, y0, y1, y2, y3, P)
     if lag:
         return y2, y3, rdd, phidd, (tau1 - y4) * inv_tau, (tau2 - y5) * inv_tau
     return y2, y3, rdd, phidd, 0.0, 0.0
@@ -89,6 +97,68 @@ def _output(Cc, D, Dd, z, e, de):
     for j in range(z.shape[0]):
         v += Cc[j] * z[j]
     return v
+
+
+@numba.njit(cache=True)
+def _period_deviation(k, ek, ring, ring_n, q, qi, frac_q, n_steps, deviation, late_dev):
+    """Push e_F(t_k) = ek into the ring of the last period and update the deviation
+    D(t_k) = |e_F(t_k) − e_F(t_k − P)|: its maximum per whole period (jP, (j+1)P] in
+    ``deviation`` and over the last half period of the horizon in ``late_dev[0]``."""
+    ring[k % ring_n] = ek
+    kb = k - q                                  # t_k − P in steps
+    if kb >= 0.0:
+        j0 = k - qi                             # floor(kb) when frac_q == 0
+        if frac_q > 0.0:
+            j0 = k - qi - 1
+            fr = 1.0 - frac_q
+            eb = (1.0 - fr) * ring[j0 % ring_n] + fr * ring[(j0 + 1) % ring_n]
+        else:
+            eb = ring[j0 % ring_n]
+        dv = abs(ek - eb)
+        jp = int(math.ceil(k / q - 1e-9)) - 1   # period (jP, (j+1)P] of t_k
+        if 1 <= jp < deviation.shape[0]:
+            if math.isnan(deviation[jp]) or dv > deviation[jp]:
+                deviation[jp] = dv
+        if n_steps - 0.5 * q < k <= n_steps:      # last half period of the horizon
+            if math.isnan(late_dev[0]) or dv > late_dev[0]:
+                late_dev[0] = dv
+
+
+@numba.njit(cache=True)
+def _accumulate(acc, w, s1, tau1, tau2):
+    """The metric sums acc = (Σw e_t², Σw e_F², Σw |e_x|², max|e_t|, max|e_F|, Σw τ_1²,
+    Σw τ_2²) with one trapezoid-weighted sample added (a tuple, kept in registers)."""
+    return (acc[0] + w * s1[2] * s1[2], acc[1] + w * s1[0] * s1[0],
+            acc[2] + w * (s1[3] * s1[3] + s1[4] * s1[4]),
+            max(acc[3], abs(s1[2])), max(acc[4], abs(s1[0])),
+            acc[5] + w * tau1 * tau1, acc[6] + w * tau2 * tau2)
+
+
+@numba.njit(cache=True)
+def _record(j, s1, y, tau1, tau2, rec_et, rec_eF, rec_x, rec_tau):
+    """Store the recorded sample j: e_t, e_F, the tool position and the drive command."""
+    rec_et[j] = s1[2]
+    rec_eF[j] = s1[0]
+    rec_x[j, 0] = y[0] * math.cos(y[1])
+    rec_x[j, 1] = y[0] * math.sin(y[1])
+    rec_tau[j, 0] = tau1
+    rec_tau[j, 1] = tau2
+
+
+@numba.njit(cache=True)
+def _in_bounds(s, max_pos, max_force):
+    """Signals finite and the position / force errors inside the divergence bounds."""
+    return (math.isfinite(s[0]) and math.isfinite(s[1]) and math.isfinite(s[2])
+            and abs(s[2]) <= max_pos and abs(s[0]) <= max_force)
+
+
+@numba.njit(cache=True)
+def _store_final(final, y, z):
+    """final = (y, z): the mechanical state and the controller state."""
+    for m in range(6):
+        final[m] = y[m]
+    for m in range(z.shape[0]):
+        final[6 + m] = z[m]
 
 
 @numba.njit(cache=True)
@@ -249,7 +319,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
         y[4] = tau1
         y[5] = tau2
     lost = s1[5] <= 0.0
-    acc0 = 0.0; acc1 = 0.0; acc2 = 0.0; mx0 = 0.0; mx1 = 0.0; acc3 = 0.0; acc4 = 0.0
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     div_t = np.nan
     ext_div = False
     k_end = n_steps
@@ -287,25 +357,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
             else:
                 v0 = hold[0]
             tau1, tau2 = _command(law[3], law[4], s1, v0, mode, hold, lim)
-        ek = s1[0]
-        ring[k % ring_n] = ek
-        kb = k - q                                  # t_k − P in steps
-        if kb >= 0.0:
-            j0 = k - qi                             # floor(kb) when frac_q == 0
-            if frac_q > 0.0:
-                j0 = k - qi - 1
-                fr = 1.0 - frac_q
-                eb = (1.0 - fr) * ring[j0 % ring_n] + fr * ring[(j0 + 1) % ring_n]
-            else:
-                eb = ring[j0 % ring_n]
-            dv = abs(ek - eb)
-            jp = int(math.ceil(k / q - 1e-9)) - 1   # period (jP, (j+1)P] of t_k
-            if 1 <= jp < deviation.shape[0]:
-                if math.isnan(deviation[jp]) or dv > deviation[jp]:
-                    deviation[jp] = dv
-            if n_steps - 0.5 * q < k <= n_steps:      # last half period of the horizon
-                if math.isnan(late_dev[0]) or dv > late_dev[0]:
-                    late_dev[0] = dv
+        _period_deviation(k, s1[0], ring, ring_n, q, qi, frac_q, n_steps, deviation, late_dev)
         if k <= n_steps:
             if lim[0] != 0.0:
                 # the unclipped command, counted where it exceeds the limit
@@ -324,22 +376,11 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                 tau_ref[k, 1] = tau2
             if do_record and rec_stride > 0 and k % rec_stride == 0:
                 j = k // rec_stride
-                rec_et[j] = s1[2]
-                rec_eF[j] = s1[0]
-                rec_x[j, 0] = y[0] * math.cos(y[1])
-                rec_x[j, 1] = y[0] * math.sin(y[1])
-                rec_tau[j, 0] = tau1
-                rec_tau[j, 1] = tau2
+                _record(j, s1, y, tau1, tau2, rec_et, rec_eF, rec_x, rec_tau)
                 rec_eFm[j] = em
             if k >= n_metric0:
                 w = 0.5 if (k == n_metric0 or k == n_steps) else 1.0
-                acc0 += w * s1[2] * s1[2]
-                acc1 += w * s1[0] * s1[0]
-                acc2 += w * (s1[3] * s1[3] + s1[4] * s1[4])
-                mx0 = max(mx0, abs(s1[2]))
-                mx1 = max(mx1, abs(s1[0]))
-                acc3 += w * tau1 * tau1
-                acc4 += w * tau2 * tau2
+                acc = _accumulate(acc, w, s1, tau1, tau2)
                 if ref_mode == 2:
                     r1 = tau1 - tau_ref[k, 0]
                     r2 = tau2 - tau_ref[k, 1]
@@ -347,10 +388,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                     noise_acc[1] += w * r2 * r2
         if k == n_steps:
             if do_record:
-                for m in range(6):
-                    final[m] = y[m]
-                for m in range(n):
-                    final[6 + m] = z[m]
+                _store_final(final, y, z)
             # one more period only if bounded, in contact and not settled
             if n_ext > 0 and not lost and not late_dev[0] <= settle_N:
                 k_end = n_steps + n_ext
@@ -360,9 +398,7 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
                         Dd, P, lag, inv_tau, Y, zs, k1, k2, k3, k4, Yn, zn, rate, mode, hold,
                         cond, lim)
         s = law[0]
-        if ok and not (math.isfinite(s[0]) and math.isfinite(s[1])
-                       and math.isfinite(s[2]) and abs(s[2]) <= max_pos
-                       and abs(s[0]) <= max_force):
+        if ok and not _in_bounds(s, max_pos, max_force):
             ok = False
         if not ok:
             if k < n_steps:
@@ -381,13 +417,10 @@ def _run_one(i, P, n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
             lost = True
         k += 1
     if do_record:
-        metrics[0] = acc0; metrics[1] = acc1; metrics[2] = acc2
-        metrics[3] = mx0; metrics[4] = mx1; metrics[5] = acc3; metrics[6] = acc4
+        for m in range(7):
+            metrics[m] = acc[m]
         if not math.isnan(div_t):
-            for m in range(6):
-                final[m] = y[m]
-            for m in range(n):
-                final[6 + m] = z[m]
+            _store_final(final, y, z)
     return div_t, lost, ext_div
 
 

@@ -23,37 +23,22 @@ import numba
 import numpy as np
 
 from rtverify.closedloop._kernel import hybrid_signals
-from rtverify.simulate._kernel import _hermite
+from rtverify.simulate._kernel import (_accelerations, _accumulate, _hermite, _in_bounds,
+                                        _output, _period_deviation, _record, _store_final)
 
 __all__ = ["run_batch_paper"]
 
 
 @numba.njit(cache=True)
 def _derivative(s, v, y0, y1, y2, y3, y4, y5, P, lag, inv_tau):
-    th1, th2, th3 = P[0], P[1], P[2]
     tau1 = s[6] + s[8] * v
     tau2 = s[7] + s[9] * v
     f1 = y4 if lag else tau1
     f2 = y5 if lag else tau2
-    r = y0
-    c = math.cos(y1)
-    sn = math.sin(y1)
-    Fe1, Fe2 = s[10], s[11]
-    hc = th1 * r - th2
-    h22 = th1 * r * r - 2.0 * th2 * r + th3
-    rdd = (f1 + c * Fe1 + sn * Fe2 + hc * y3 * y3) / th1
-    phidd = (f2 + r * (c * Fe2 - sn * Fe1) - 2.0 * hc * y2 * y3) / h22
+    rdd, phidd = _accelerations(f1, f2, s[10], s[11], y0, y1, y2, y3, P)
     if lag:
         return y2, y3, rdd, phidd, (tau1 - y4) * inv_tau, (tau2 - y5) * inv_tau
     return y2, y3, rdd, phidd, 0.0, 0.0
-
-
-@numba.njit(cache=True)
-def _output(Cc, D, Dd, z, s):
-    v = D * s[0] + Dd * s[1]
-    for j in range(z.shape[0]):
-        v += Cc[j] * z[j]
-    return v
 
 
 @numba.njit(cache=True)
@@ -62,7 +47,7 @@ def _stage(ts, Y, c, Phi, G, z, e1, de1, Cc, D, Dd, P, lag, itau, zs, kout, rate
     with Hermite data (e1, de1) → (e, ė) at the stage point."""
     s = hybrid_signals(ts, Y[0], Y[1], Y[2], Y[3], P)
     _hermite(Phi, G, z, e1, de1, s[0], s[1], c, zs, rate)
-    d = _derivative(s, _output(Cc, D, Dd, zs, s), Y[0], Y[1], Y[2], Y[3], Y[4], Y[5], P, lag,
+    d = _derivative(s, _output(Cc, D, Dd, zs, s[0], s[1]), Y[0], Y[1], Y[2], Y[3], Y[4], Y[5], P, lag,
                     itau)
     for m in range(6):
         kout[m] = d[m]
@@ -75,7 +60,7 @@ def _step(t, h, y, z, s1, Phi_f, G_f, Phi_h, G_h, Cc, D, Dd, P, lag, itau,
     (all finite, signals at t + h)."""
     e1 = s1[0]
     de1 = s1[1]
-    d = _derivative(s1, _output(Cc, D, Dd, z, s1), y[0], y[1], y[2], y[3], y[4], y[5], P, lag,
+    d = _derivative(s1, _output(Cc, D, Dd, z, s1[0], s1[1]), y[0], y[1], y[2], y[3], y[4], y[5], P, lag,
                     itau)
     for m in range(6):
         k1[m] = d[m]
@@ -122,7 +107,6 @@ def run_batch_paper(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, P
     """
     N = y_init.shape[0]
     n = Cc.shape[1]
-    n_per = deviation.shape[1]
     q = period_steps
     qi = int(math.floor(q + 1e-9))
     frac_q = q - qi
@@ -143,63 +127,32 @@ def run_batch_paper(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, P
         for m in range(n):   # a rate-input realisation starts at its quasi-static state
             z[m] = z_init[i, m] * s1[0]
         if lag:  # drives at their commanded (steady) value
-            v0 = _output(Cc[i], D[i], Dd[i], z, s1)
+            v0 = _output(Cc[i], D[i], Dd[i], z, s1[0], s1[1])
             y[4] = s1[6] + s1[8] * v0
             y[5] = s1[7] + s1[9] * v0
         lost = s1[5] <= 0.0
-        acc0 = 0.0; acc1 = 0.0; acc2 = 0.0; mx0 = 0.0; mx1 = 0.0; acc3 = 0.0; acc4 = 0.0
+        acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        dev_i = deviation[i]
+        late_i = late_dev[i:i + 1]
+        rec_i = (rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i])
         div_t = np.nan
         k_end = n_steps
         k = 0
         while True:
             # sample at t_k = k h
             t = k * h
-            ek = s1[0]
-            ring[k % ring_n] = ek
-            kb = k - q                                  # t_k − P in steps
-            if kb >= 0.0:
-                j0 = k - qi                             # floor(kb) when frac_q == 0
-                if frac_q > 0.0:
-                    j0 = k - qi - 1
-                    fr = 1.0 - frac_q
-                    eb = (1.0 - fr) * ring[j0 % ring_n] + fr * ring[(j0 + 1) % ring_n]
-                else:
-                    eb = ring[j0 % ring_n]
-                dv = abs(ek - eb)
-                jp = int(math.ceil(k / q - 1e-9)) - 1   # period (jP, (j+1)P] of t_k
-                if 1 <= jp < n_per:
-                    if math.isnan(deviation[i, jp]) or dv > deviation[i, jp]:
-                        deviation[i, jp] = dv
-                if n_steps - 0.5 * q < k <= n_steps:      # last half period of the horizon
-                    if math.isnan(late_dev[i]) or dv > late_dev[i]:
-                        late_dev[i] = dv
+            _period_deviation(k, s1[0], ring, ring_n, q, qi, frac_q, n_steps, dev_i, late_i)
             if k <= n_steps:
                 if rec_stride > 0 and k % rec_stride == 0:
-                    j = k // rec_stride
-                    rec_et[j, i] = s1[2]
-                    rec_eF[j, i] = s1[0]
-                    rec_x[j, i, 0] = y[0] * math.cos(y[1])
-                    rec_x[j, i, 1] = y[0] * math.sin(y[1])
-                    vk = _output(Cc[i], D[i], Dd[i], z, s1)
-                    rec_tau[j, i, 0] = s1[6] + s1[8] * vk
-                    rec_tau[j, i, 1] = s1[7] + s1[9] * vk
+                    vk = _output(Cc[i], D[i], Dd[i], z, s1[0], s1[1])
+                    _record(k // rec_stride, s1, y, s1[6] + s1[8] * vk, s1[7] + s1[9] * vk,
+                            rec_i[0], rec_i[1], rec_i[2], rec_i[3])
                 if k >= n_metric0:
                     w = 0.5 if (k == n_metric0 or k == n_steps) else 1.0
-                    acc0 += w * s1[2] * s1[2]
-                    acc1 += w * s1[0] * s1[0]
-                    acc2 += w * (s1[3] * s1[3] + s1[4] * s1[4])
-                    vk = _output(Cc[i], D[i], Dd[i], z, s1)
-                    tk1 = s1[6] + s1[8] * vk
-                    tk2 = s1[7] + s1[9] * vk
-                    acc3 += w * tk1 * tk1
-                    acc4 += w * tk2 * tk2
-                    mx0 = max(mx0, abs(s1[2]))
-                    mx1 = max(mx1, abs(s1[0]))
+                    vk = _output(Cc[i], D[i], Dd[i], z, s1[0], s1[1])
+                    acc = _accumulate(acc, w, s1, s1[6] + s1[8] * vk, s1[7] + s1[9] * vk)
             if k == n_steps:
-                for m in range(6):
-                    final[i, m] = y[m]
-                for m in range(n):
-                    final[i, 6 + m] = z[m]
+                _store_final(final[i], y, z)
                 # one more period only if bounded, in contact and not settled
                 if n_ext > 0 and not lost and not late_dev[i] <= settle_N:
                     k_end = n_steps + n_ext
@@ -208,9 +161,7 @@ def run_batch_paper(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, P
             ok, s = _step(t, h, y, z, s1, Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i],
                           Dd[i], P, lag, inv_tau[i], Y, zs, k1, k2, k3, k4, Yn, zn,
                           rate_in[i])
-            if ok and not (math.isfinite(s[0]) and math.isfinite(s[1])
-                           and math.isfinite(s[2]) and abs(s[2]) <= max_pos
-                           and abs(s[0]) <= max_force):
+            if ok and not _in_bounds(s, max_pos, max_force):
                 ok = False
             if not ok:
                 if k < n_steps:
@@ -226,12 +177,9 @@ def run_batch_paper(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, P
             if k + 1 <= n_steps and s1[5] <= 0.0:
                 lost = True
             k += 1
-        metrics[i, 0] = acc0; metrics[i, 1] = acc1; metrics[i, 2] = acc2
-        metrics[i, 3] = mx0; metrics[i, 4] = mx1; metrics[i, 5] = acc3; metrics[i, 6] = acc4
+        for m in range(7):
+            metrics[i, m] = acc[m]
         diverged_at[i] = div_t
         contact_lost[i] = lost
         if not math.isnan(div_t):
-            for m in range(6):
-                final[i, m] = y[m]
-            for m in range(n):
-                final[i, 6 + m] = z[m]
+            _store_final(final[i], y, z)
