@@ -5,14 +5,10 @@ This is the kernel of scenarios without evaluation conditions (``EvaluationCondi
 per-step work of the conditions; keeping this path separate leaves the paper's study at its
 original speed.
 
-Per scenario and step: classical RK4 on the mechanical state y = (r, φ, ṙ, φ̇, F, M)
-(including the drive forces f, τ_m ḟ + f = τ; ``simulate`` chooses the step so that h/τ_m
-stays inside RK4's stability region with a margin) and exact stepping of the LTI controller
-state z under a cubic-Hermite input (see ``_integrator``).
-
-The kernel also measures the deviation from the 1-periodic steady state,
-D(t) = |e_F(t) − e_F(t − P)| (P the task period, e_F(t − P) interpolated linearly between
-steps), as its maximum over each whole period (jP, (j+1)P] (see ``SimulationResult.classify``).
+The integration scheme (RK4 on the mechanical state, exact Hermite stepping of the
+controller state) and the periodic-deviation measurement are those of ``_kernel``, whose
+building blocks (dynamics, deviation ring, metric sums, recording, bounds) this kernel
+calls.
 """
 
 from __future__ import annotations
