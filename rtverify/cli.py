@@ -59,20 +59,6 @@ def _positive(name: str, *, allow_inf: bool = False):
     return parse
 
 
-def _nonnegative_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 0, got {text!r}") \
-                from None
-        if value < 0 or value > 1000:
-            raise argparse.ArgumentTypeError(f"{name} must be in [0, 1000], got {text!r}")
-        return value
-    parse.__name__ = name
-    return parse
-
-
 def _finite(name: str):
     def parse(text: str) -> float:
         try:
@@ -863,7 +849,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--sample-period", type=_positive("--sample-period"), default=None,
                    metavar="S", help="digital force controller at period T_s (s) with ZOH: "
                                      "sampled-data certificate over the tau_m range")
-    c.add_argument("--delay-samples", type=_nonnegative_int("--delay-samples"), default=None,
+    c.add_argument("--delay-samples", type=_nonneg_int("--delay-samples", 1000), default=None,
                    metavar="D", help="computation delay (samples), with --sample-period")
     c.add_argument("--discretisation", choices=("tustin", "zoh"), default=None,
                    help="discretisation of the controller (default tustin, prewarped at "
