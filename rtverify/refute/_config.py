@@ -40,7 +40,7 @@ from typing import Annotated
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 from pydantic import model_validator
 
-from rtverify.study._config import (ConfigError, _axis_values, _fail, _key_path,
+from rtverify.study._config import (ConfigError, _axis_values, _fail, pydantic_config_error,
                                     _non_negative, _positive, _SimulationTable, _StudyTable,
                                     read_toml)
 
@@ -288,30 +288,9 @@ _MISSING = {"sample_period_s": "a positive number or a list of them (s)",
 
 
 def _error(src: str, exc: ValidationError) -> ConfigError:
-    err = exc.errors(include_url=False)[0]
-    loc, kind = tuple(err["loc"]), err["type"]
-    key = _key_path(loc)
-    if kind == "config":
-        ctx = err["ctx"]
-        sub = ctx.get("sub", "")
-        if sub.startswith((".", "[")):
-            key += sub
-        elif sub:
-            key = f"{key}.{sub}" if key else sub
-        return ConfigError(src, key, ctx["expected"], ctx.get("got"),
-                           detail=ctx.get("detail") or "")
-    if kind == "extra_forbidden":
-        parent = next((p for p in reversed(loc[:-1]) if isinstance(p, str)), None)
-        model = _SECTIONS.get(parent, _RealisticFile)
-        return ConfigError(src, key, f"one of the known keys {sorted(model.model_fields)}",
-                           detail=f"unknown key {loc[-1]!r}")
-    if kind == "missing":
-        return ConfigError(src, key, _MISSING.get(str(loc[-1]), "a value"), detail="missing")
-    if kind in ("model_type", "model_attributes_type", "dict_type"):
-        return ConfigError(src, key or "<document>", "a table", err.get("input"))
-    if kind == "list_type":
-        return ConfigError(src, key, "an array of tables [[candidates]]", err.get("input"))
-    return ConfigError(src, key or "<document>", err["msg"], err.get("input"))
+    return pydantic_config_error(src, exc, root=_RealisticFile, sections=_SECTIONS,
+                                 missing=_MISSING,
+                                 array_tables={"candidates": "[[candidates]]"})
 
 
 def is_realistic_config(raw: dict) -> bool:

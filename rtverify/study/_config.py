@@ -491,36 +491,62 @@ def _key_path(loc) -> str:
     return out
 
 
-def _to_config_error(src: str, exc: ValidationError) -> ConfigError:
-    """The first pydantic error as a one-line :class:`ConfigError` (file, key, expected)."""
+def pydantic_config_error(src: str, exc: ValidationError, *, root: type, sections: dict,
+                          missing: dict, array_tables: dict) -> ConfigError:
+    """The first pydantic error of a TOML file's validation as a one-line
+    :class:`ConfigError` (file, key, expected).
+
+    Parameters
+    ----------
+    src : str
+        The file name shown in the message.
+    exc : pydantic.ValidationError
+    root : pydantic model class
+        The whole file's model (its keys are listed for an unknown top-level key).
+    sections : dict
+        Table name -> model class (their keys are listed for an unknown key in that table).
+    missing : dict
+        Key -> what a missing value of that key should be.
+    array_tables : dict
+        Name of an array of tables -> its TOML spelling (e.g. ``{"sweeps": "[[sweeps]]"}``),
+        for an entry or the whole array of the wrong type.
+    """
     err = exc.errors(include_url=False)[0]
     loc = tuple(err["loc"])
     kind = err["type"]
+    key = _key_path(loc)
     if kind == "config":
         ctx = err["ctx"]
-        key, sub = _key_path(loc), ctx.get("sub", "")
+        sub = ctx.get("sub", "")
         if sub.startswith((".", "[")):
             key += sub
         elif sub:                                   # a path from a model-level rule
             key = f"{key}.{sub}" if key else sub
         return ConfigError(src, key, ctx["expected"], ctx.get("got"),
                            detail=ctx.get("detail") or "")
-    key = _key_path(loc)
     if kind == "extra_forbidden":
         parent = next((p for p in reversed(loc[:-1]) if isinstance(p, str)), None)
-        model = _SECTIONS.get(parent, _StudyFile)
+        model = sections.get(parent, root)
         return ConfigError(src, key, f"one of the known keys {sorted(model.model_fields)}",
                            detail=f"unknown key {loc[-1]!r}")
     if kind == "missing":
-        return ConfigError(src, key, _MISSING.get(str(loc[-1]), "a value"), detail="missing")
+        return ConfigError(src, key, missing.get(str(loc[-1]), "a value"), detail="missing")
     if kind in ("model_type", "model_attributes_type", "dict_type"):
-        if len(loc) == 2 and loc[0] == "sweeps":
-            return ConfigError(src, "sweeps", "an array of tables [[sweeps]]", err.get("input"))
+        if len(loc) == 2 and loc[0] in array_tables:
+            return ConfigError(src, loc[0], f"an array of tables {array_tables[loc[0]]}",
+                               err.get("input"))
         return ConfigError(src, key or "<document>", "a table" if loc else "a TOML table",
                            err.get("input"))
-    if kind == "list_type":
-        return ConfigError(src, key, "an array of tables [[sweeps]]", err.get("input"))
+    if kind == "list_type" and loc and loc[0] in array_tables:
+        return ConfigError(src, key, f"an array of tables {array_tables[loc[0]]}",
+                           err.get("input"))
     return ConfigError(src, key or "<document>", err["msg"], err.get("input"))
+
+
+def _to_config_error(src: str, exc: ValidationError) -> ConfigError:
+    """The first pydantic error of a study file as a one-line :class:`ConfigError`."""
+    return pydantic_config_error(src, exc, root=_StudyFile, sections=_SECTIONS,
+                                 missing=_MISSING, array_tables={"sweeps": "[[sweeps]]"})
 
 
 # -- loading -----------------------------------------------------------------------------------
