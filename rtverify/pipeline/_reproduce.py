@@ -241,28 +241,41 @@ def _provenance_phrase(prov: dict | None) -> str:
     return f"{prov.get('command', '?')}, {code}, {prov.get('date_utc', '?')}"
 
 
-def _refutation(out: Path, rep_dir: Path, log) -> str:
-    """Re-render the refutation section into ``rep_dir``; the source sentence (plain text)."""
-    own = out / "refute"
-    if (own / "refute_summary.json").is_file():
-        src_dir, where = own, ("computed by rtverify refute into this output directory "
-                               "(refute/), not in this run")
-    elif (REFUTE_DIR / "refute_summary.json").is_file():
-        src_dir, where = REFUTE_DIR, ("taken from the results of rtverify refute committed "
-                                      "with the code (paper/refute/), not recomputed in this run")
+def _committed_section(out: Path, rep_dir: Path, log, *, name: str, committed: Path,
+                       command: str, files: tuple, load, write) -> str:
+    """Re-render a section computed by another command (``refute``, ``refute --config``)
+    into ``rep_dir``: from ``out/<name>/`` when that command wrote there, else from the
+    results committed with the code; returns the source sentence (plain text)."""
+    own = out / name
+    summary = f"{name}_summary.json"
+    if (own / summary).is_file():
+        src_dir, where = own, (f"computed by {command} into this output directory "
+                               f"({name}/), not in this run")
+    elif (committed / summary).is_file():
+        src_dir, where = committed, (f"taken from the results of {command} committed with "
+                                     f"the code (paper/{committed.name}/), not recomputed in "
+                                     "this run")
     else:
-        for name in ("refute_section.tex", "refute_tau_max.pdf"):
-            (rep_dir / name).unlink(missing_ok=True)
-        return "not available (no results of rtverify refute)"
+        for file in files:
+            (rep_dir / file).unlink(missing_ok=True)
+        return f"not available (no results of {command})"
     try:
-        result = load_refutation(src_dir)
-        write_refutation(rep_dir, result, source=latex_escape(where), data=False)
+        result = load(src_dir)
+        write(rep_dir, result, source=latex_escape(where), data=False)
     except Exception as exc:  # noqa: BLE001 - the report must still compile without it
-        log(f"[reproduce] refutation section not rendered: {type(exc).__name__}: {exc}")
-        for name in ("refute_section.tex", "refute_tau_max.pdf"):
-            (rep_dir / name).unlink(missing_ok=True)
+        log(f"[reproduce] {name} section not rendered: {type(exc).__name__}: {exc}")
+        for file in files:
+            (rep_dir / file).unlink(missing_ok=True)
         return "not available (its results could not be read)"
     return f"{where}; that run: {_provenance_phrase(result.summary.get('provenance'))}"
+
+
+def _refutation(out: Path, rep_dir: Path, log) -> str:
+    """Re-render the refutation section into ``rep_dir``; the source sentence (plain text)."""
+    return _committed_section(out, rep_dir, log, name="refute", committed=REFUTE_DIR,
+                              command="rtverify refute",
+                              files=("refute_section.tex", "refute_tau_max.pdf"),
+                              load=load_refutation, write=write_refutation)
 
 
 _REALISTIC_FILES = ("realistic_section.tex", "realistic_pareto.pdf", "realistic_pareto.png",
@@ -273,27 +286,9 @@ def _realistic(out: Path, rep_dir: Path, log) -> str:
     """Re-render the realistic scenario's section into ``rep_dir``; the source (plain text)."""
     from rtverify.report import load_realistic, write_realistic
 
-    own = out / "realistic"
-    if (own / "realistic_summary.json").is_file():
-        src_dir, where = own, ("computed by rtverify refute --config into this output "
-                               "directory (realistic/), not in this run")
-    elif (REALISTIC_DIR / "realistic_summary.json").is_file():
-        src_dir, where = REALISTIC_DIR, ("taken from the results of rtverify refute --config "
-                                         "committed with the code (paper/realistic/), "
-                                         "not recomputed in this run")
-    else:
-        for name in _REALISTIC_FILES:
-            (rep_dir / name).unlink(missing_ok=True)
-        return "not available (no results of rtverify refute --config)"
-    try:
-        result = load_realistic(src_dir)
-        write_realistic(rep_dir, result, source=latex_escape(where), data=False)
-    except Exception as exc:  # noqa: BLE001 - the report must still compile without it
-        log(f"[reproduce] realistic section not rendered: {type(exc).__name__}: {exc}")
-        for name in _REALISTIC_FILES:
-            (rep_dir / name).unlink(missing_ok=True)
-        return "not available (its results could not be read)"
-    return f"{where}; that run: {_provenance_phrase(result.summary.get('provenance'))}"
+    return _committed_section(out, rep_dir, log, name="realistic", committed=REALISTIC_DIR,
+                              command="rtverify refute --config", files=_REALISTIC_FILES,
+                              load=load_realistic, write=write_realistic)
 
 
 def reproduce(out_dir: str | os.PathLike = "out", *, jobs: int | None = None, scheduler=None,

@@ -84,3 +84,43 @@ def test_sources_say_computed_or_cached_and_by_which_run(tiny_run):
     assert "not recomputed in this run" in again.sources["refute"]
     meta = (out / "report" / "generated" / "meta.tex").read_text("utf-8")
     assert r"\newcommand{\gensrcsweeps}{all" in meta and "from the cache" in meta
+
+
+def test_committed_section_prefers_this_output_then_committed_then_none(tmp_path):
+    """The report's refutation/realistic sections come from ``out/<name>/`` when the command
+    wrote there, else from the committed results; with neither, the section's files are
+    removed and the source says so; a section that cannot be read is not rendered."""
+    from types import SimpleNamespace
+
+    from rtverify.pipeline._reproduce import _committed_section
+
+    out, rep, committed = tmp_path / "out", tmp_path / "rep", tmp_path / "paper" / "refute"
+    rep.mkdir()
+    written, logged = [], []
+
+    def load(src):
+        if (src / "broken").exists():
+            raise ValueError("unreadable")
+        return SimpleNamespace(summary={"provenance": {"command": "c", "commit": "a" * 40,
+                                                       "dirty": False, "date_utc": "d"}},
+                               src=src)
+
+    def write(rep_dir, result, *, source, data):
+        written.append((result.src, source))
+        (rep_dir / "refute_section.tex").write_text("x")
+
+    kw = dict(name="refute", committed=committed, command="rtverify refute",
+              files=("refute_section.tex",), load=load, write=write)
+    assert _committed_section(out, rep, logged.append, **kw).startswith("not available")
+    committed.mkdir(parents=True)
+    (committed / "refute_summary.json").write_text("{}")
+    msg = _committed_section(out, rep, logged.append, **kw)
+    assert "committed with the code (paper/refute/)" in msg and written[-1][0] == committed
+    assert msg.endswith("that run: c, commit aaaaaaaaaaaa (clean), d")
+    (out / "refute").mkdir(parents=True)
+    (out / "refute" / "refute_summary.json").write_text("{}")
+    msg = _committed_section(out, rep, logged.append, **kw)
+    assert "into this output directory (refute/)" in msg and written[-1][0] == out / "refute"
+    (out / "refute" / "broken").write_text("")
+    assert _committed_section(out, rep, logged.append, **kw).startswith("not available")
+    assert not (rep / "refute_section.tex").exists() and "unreadable" in logged[-1]
