@@ -1120,11 +1120,6 @@ def _design_bandwidths(res: dict) -> str:
             "γ = 10³)**")
 
 
-@fragment("pd-norm-at-rho-star", "docs/data/design_table.json")
-def _pd_norm(res: dict) -> str:
-    return f"{_design_row(res, 'pd')['achieved_norm']:.3f}"
-
-
 @fragment("design-dimensions", "docs/data/design_table.json")
 def _design_dimensions(res: dict) -> str:
     return " / ".join(str(_design_row(res, k)["dimension"]) for k in ("pd", "hinf", "h2"))
@@ -1377,11 +1372,6 @@ def _h2_vs_genuine_readme(res: dict) -> str:
     lo, hi = h["w1_strictly_proper_vs_d11_dropped"]
     return (f"to {_sci(h['gamma_1e3_vs_d11_dropped'])}; an H2 design with a strictly proper W1 "
             f"is a different problem ({100 * lo:.0f}–{100 * hi:.0f} %\n   different controller)")
-
-
-@fragment("h2-cost", "docs/data/design_table.json")
-def _h2_cost(res: dict) -> str:
-    return f"{_design_row(res, 'h2')['achieved_norm']:.5f}"
 
 
 # --------------------------------------------------------------- the LMI library's audit
@@ -1749,34 +1739,6 @@ def _sim_divergence_thresholds(res: dict) -> str:
             f"{_sci1(o.max_force_error_N)} N")
 
 
-@fragment("sim-max-steps", None)
-def _sim_max_steps(res: dict) -> str:
-    from rtverify.simulate._simulate import MAX_STEPS
-
-    return f"{_sci1(MAX_STEPS)} steps"
-
-
-@fragment("sim-settle", None)
-def _sim_settle(res: dict) -> str:
-    from rtverify.simulate import SimulationOptions
-
-    return f"{_sci1(SimulationOptions().settle_N)} N"
-
-
-@fragment("sim-default-dt", None)
-def _sim_default_dt(res: dict) -> str:
-    from rtverify.simulate import SimulationOptions
-
-    return f"{_sci1(SimulationOptions().dt_s)} s"
-
-
-@fragment("pd-delta-default", None)
-def _pd_delta_default(res: dict) -> str:
-    from rtverify.design import DEFAULT_DELTA_FACTOR
-
-    return f"{_sci1(DEFAULT_DELTA_FACTOR)} ω0"
-
-
 @fragment("bench-lmi-sb10fd", _BLMI)
 def _bench_lmi_sb10fd(res: dict) -> str:
     """What the sb10fd controller at our γ does, per run: stable, and whether its verified
@@ -1875,18 +1837,6 @@ def _floquet_resolution(res: dict) -> str:
 
 
 # ------------------------------------------ which Lyapunov step certified the refutation's members
-@fragment("hinf-verified-norm", "docs/data/design_table.json")
-def _hinf_verified_norm(res: dict) -> str:
-    return f"{_design_row(res, 'hinf')['achieved_norm']:.6f}"
-
-
-@fragment("riccati-route-cells", "docs/data/design_table.json")
-def _riccati_route_cells(res: dict) -> str:
-    r = _design_row(res, "hinf")
-    return (f"{r['rho']:.6f} | {r['achieved_norm']:.6f} | {r['order']} | "
-            f"{r['bandwidth_ratio']:.4f}")
-
-
 @fragment("trajectory-loop", None)
 def _trajectory_loop(res: dict) -> str:
     from rtverify.model import StudyParams
@@ -1902,13 +1852,6 @@ def _trajectory_loop_stable(res: dict) -> str:
 
     w = StudyParams().omega_x_rad_s
     return f"{w:g} rad/s loop, stable for τ_m < {1e3 * 2 / w:.0f} ms"
-
-
-@fragment("sim-refine", None)
-def _sim_refine(res: dict) -> str:
-    from rtverify.simulate._simulate import REFINE_FACTOR
-
-    return f"dt/{REFINE_FACTOR}"
 
 
 @fragment("trajectory-lag-bound", None)
@@ -2339,6 +2282,15 @@ def _attr(module: str, name: str):
 #: name -> (module, attribute path, formatter). ``"()"`` in the path calls the object
 #: (``SimulationOptions.().step_rtol`` is the default ``step_rtol``).
 CODE_CONSTANTS = {
+    "sim-max-steps": ("rtverify.simulate._simulate", "MAX_STEPS", lambda v: f"{_sci1(v)} steps"),
+    "sim-settle": ("rtverify.simulate", "SimulationOptions.().settle_N",
+                   lambda v: f"{_sci1(v)} N"),
+    "sim-default-dt": ("rtverify.simulate", "SimulationOptions.().dt_s",
+                       lambda v: f"{_sci1(v)} s"),
+    "sim-refine": ("rtverify.simulate._simulate", "REFINE_FACTOR", lambda v: f"dt/{v}"),
+    "pd-delta-default": ("rtverify.design", "DEFAULT_DELTA_FACTOR", lambda v: f"{_sci1(v)} ω0"),
+    "design-defaults-eps": ("rtverify.design._weights", "DEFAULT_EPS_REL",
+                            lambda v: f"The default {_sci1(v)} (relative)"),
     "sim-rate-form-ratio": ("rtverify.simulate._simulate", "RATE_FORM_RATIO", _sci1),
     "sim-max-coefficient": ("rtverify.simulate._simulate", "MAX_COEFFICIENT", _sci1),
     "sim-lag-step-bound": ("rtverify.simulate._simulate", "LAG_STEP_BOUND",
@@ -2355,8 +2307,14 @@ def _constant_renderer(module: str, path: str, fmt):
     return render
 
 
+def _register(name: str, data, render) -> None:
+    if name in FRAGMENTS:
+        raise ValueError(f"fragment {name!r} registered twice")
+    FRAGMENTS[name] = Fragment(name, data, render)
+
+
 for _name, (_mod, _path, _fmt) in CODE_CONSTANTS.items():
-    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+    _register(_name, None, _constant_renderer(_mod, _path, _fmt))
 
 
 @fragment("design-orders-readme", "docs/data/design_table.json")
@@ -2365,13 +2323,6 @@ def _design_orders_readme(res: dict) -> str:
     return (f"H∞ full order {h['order'] + 1} (the plant's and W1's states) of which one pole "
             f"runs to −∞ at the optimum (ρ(X∞Y∞) → γ²), leaving {h['order']}; H2 order "
             f"{g['order']} with no cancellation")
-
-
-@fragment("design-defaults-eps", None)
-def _design_defaults_eps(res: dict) -> str:
-    from rtverify.design._weights import DEFAULT_EPS_REL
-
-    return f"The default {_sci1(DEFAULT_EPS_REL)} (relative)"
 
 
 @fragment("lmi-route-rho-diff", _SMALL)
@@ -2417,12 +2368,16 @@ def _max_rho_rtol() -> float:
 
 
 for _name in ("claims-perceptible", "max-rho-rtol"):
-    _mod, _path, _fmt = CODE_CONSTANTS[_name]
-    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+    _register(_name, None, _constant_renderer(*CODE_CONSTANTS[_name]))
 
 
 #: Cells of the design table quoted in docs/design.md: name -> (design, text template).
 DESIGN_CELLS = {
+    "hinf-verified-norm": ("hinf", "{achieved_norm:.6f}"),
+    "riccati-route-cells": ("hinf", "{rho:.6f} | {achieved_norm:.6f} | {order} | "
+                                    "{bandwidth_ratio:.4f}"),
+    "pd-norm-at-rho-star": ("pd", "{achieved_norm:.3f}"),
+    "h2-cost": ("h2", "{achieved_norm:.5f}"),
     "design-order-pd": ("pd", "order {order} → dimension {dimension}"),
     "design-order-hinf": ("hinf", "order **{order} → dimension {dimension}**"),
     "design-order-hinf-full": ("hinf", "order {full_order}"),
@@ -2439,8 +2394,7 @@ def _design_cell_renderer(kind: str, template: str):
 
 
 for _name, (_kind, _tpl) in DESIGN_CELLS.items():
-    FRAGMENTS[_name] = Fragment(_name, "docs/data/design_table.json",
-                                _design_cell_renderer(_kind, _tpl))
+    _register(_name, "docs/data/design_table.json", _design_cell_renderer(_kind, _tpl))
 
 
 @fragment("lmi-rho-bisection-table", _BLMI)
@@ -2480,8 +2434,7 @@ CODE_CONSTANTS.update({
 })
 for _name in ("lmi-default-margin", "lmi-exact-max-size", "lmi-sdp-strictness", "lmi-xy-bound",
               "lmi-max-abs-entry", "lmi-beta-factor", "lmi-normalised-bound"):
-    _mod, _path, _fmt = CODE_CONSTANTS[_name]
-    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+    _register(_name, None, _constant_renderer(*CODE_CONSTANTS[_name]))
 
 
 @fragment("bench-lmi-plant", _BLMI)
@@ -2522,8 +2475,7 @@ def _fig7_scale() -> float:
 
 for _name in ("config-max-axis-values", "config-max-scenarios", "claims-thresholds",
               "fig6-scale", "fig7-scale"):
-    _mod, _path, _fmt = CODE_CONSTANTS[_name]
-    FRAGMENTS[_name] = Fragment(_name, None, _constant_renderer(_mod, _path, _fmt))
+    _register(_name, None, _constant_renderer(*CODE_CONSTANTS[_name]))
 
 
 def _lmi_audit_module():
