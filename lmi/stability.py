@@ -525,8 +525,8 @@ def _exact_similar(mats, M):
 def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, *,
                                     kappa_rate: float | None = None, transform=None,
                                     sdpa_options: dict | None = None,
-                                    alternatives=(), common_kappa_first: bool = False
-                                    ) -> Certificate:
+                                    alternatives=(), common_kappa_first: bool = False,
+                                    congruence_from_common: bool = False) -> Certificate:
     """:func:`box_parameter_stability` for multi-time-scale data, verified in exact arithmetic.
 
     Loops whose modes span many decades (10⁻⁶ … 10⁶ rad/s) need Lyapunov matrices with
@@ -562,6 +562,13 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
         (``box_parameter_stability(kappa_dependent=False)``, SDPA in multiprecision; route
         ``common_kappa+sdpa_gmp``); a certificate from it is checked against the full set of
         LMIs like any other.
+    congruence_from_common : bool
+        With ``common_kappa_first``: steps 3-4 from that smaller SDP's P̂ (the full
+        κ-dependent problem re-solved in the congruence y = R x, P̂_mid = RᵀR; routes
+        ``common_kappa+congruence+clarabel`` / ``…+sdpa_gmp``). When that re-solve ran, step 2
+        and its congruence are skipped: they would search the same affine P(θ, κ) family, only
+        in other coordinates (recorded as a ``skipped`` attempt). Cost only: whatever
+        certifies is checked exactly like any other candidate.
 
     Returns
     -------
@@ -635,32 +642,52 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
             attempts.append({"step": "sdpa_gmp", "status": "unavailable"})
             sd = None
     best = c0
+    full = True
+
+    def congruence(ch, prefix):
+        """Steps 3-4 from the solution of ``ch``: (best, certificate or None)."""
+        Q = ch.variables
+        if Q.get("P0") is None:
+            return None, None
+        Pm = np.asarray(Q["P0"]) + 0.5 * np.asarray(Q["P1"]) + 0.5 * np.asarray(Q["P2"])
+        w, V = np.linalg.eigh(0.5 * (Pm + Pm.T))
+        if not w[0] > 0:
+            return None, None
+        R = np.diag(np.sqrt(w)) @ V.T               # P̂_mid = RᵀR, y = R x
+        ex2, MR, _ = _exact_similar(exact, R)
+        M2 = MR.dot(M)
+        _, ok = attempt(ex2, M2, prefix + "congruence+clarabel", None)
+        if ok is not None:
+            return None, ok
+        c2, ok = attempt(ex2, M2, prefix + "congruence+sdpa_gmp", dict(sd, lambdaStar=1e10))
+        return (c2 if c2.variables.get("P0") is not None else None), ok
+
     if sd is not None and common_kappa_first:
         # the smaller SDP first (P independent of κ: 10 LMI blocks, two matrix variables)
-        _, ok = attempt(exact, M, "common_kappa+sdpa_gmp", sd, p_bound=1e14,
-                        kappa_dependent=False)
+        cc, ok = attempt(exact, M, "common_kappa+sdpa_gmp", sd, p_bound=1e14,
+                         kappa_dependent=False)
         if ok is not None:
             return ok
-    if sd is not None:
+        if congruence_from_common:
+            b, ok = congruence(cc, "common_kappa+")
+            if ok is not None:
+                return ok
+            if b is not None:
+                # the κ-dependent family was searched (steps 3-4) in the coordinates of the
+                # common-κ P̂; the full solve would only supply another preconditioner
+                best = b
+                attempts.append({"step": "sdpa_gmp", "status": "skipped",
+                                 "reason": "the affine P(theta, kappa) family was solved in "
+                                           "the congruence of the common-kappa solution"})
+                full = False
+    if sd is not None and full:
         ch, ok = attempt(exact, M, "sdpa_gmp", sd, p_bound=1e14)
         if ok is not None:
             return ok
-        Q = ch.variables
-        if Q.get("P0") is not None:
-            Pm = np.asarray(Q["P0"]) + 0.5 * np.asarray(Q["P1"]) + 0.5 * np.asarray(Q["P2"])
-            w, V = np.linalg.eigh(0.5 * (Pm + Pm.T))
-            if w[0] > 0:
-                R = np.diag(np.sqrt(w)) @ V.T               # P̂_mid = RᵀR, y = R x
-                ex2, MR, _ = _exact_similar(exact, R)
-                M2 = MR.dot(M)
-                c1, ok = attempt(ex2, M2, "congruence+clarabel", None)
-                if ok is not None:
-                    return ok
-                sd2 = dict(sd, lambdaStar=1e10)
-                c2, ok = attempt(ex2, M2, "congruence+sdpa_gmp", sd2)
-                if ok is not None:
-                    return ok
-                best = c2 if c2.variables.get("P0") is not None else best
+        b, ok = congruence(ch, "")
+        if ok is not None:
+            return ok
+        best = b if b is not None else best
     status = best.status if best.status != "certified" else "not_certified"
     return dataclasses.replace(best, status=status,
                                info=dict(best.info, attempts=attempts, route=None,

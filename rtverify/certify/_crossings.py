@@ -132,16 +132,65 @@ def _nominal_matrix(controller: ForceController) -> np.ndarray:
     return A
 
 
+def _balance(A: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.matrix_balance(A, permute=False)[0]`` for a finite square float matrix:
+    the same LAPACK call (xGEBAL, scaling only, powers of 2), without the wrapper's
+    per-call overhead (it runs ~10⁵ times in an optimiser's margin scans)."""
+    A = np.asarray(A)
+    if A.dtype != np.float64 or A.ndim != 2 or A.shape[0] != A.shape[1] or A.size == 0:
+        return sla.matrix_balance(A, permute=False)[0]
+    if not np.isfinite(A).all():
+        raise ValueError("array must not contain infs or NaNs")
+    B, _, _, _, info = _DGEBAL(A, scale=1, permute=0)
+    if info < 0:                          # pragma: no cover - LAPACK argument error
+        raise ValueError(f"xGEBAL: illegal value in argument {-info}")
+    return B
+
+
+_DGEBAL = sla.get_lapack_funcs("gebal", (np.zeros((1, 1)),))
+
+
 def _balanced_eigvals(A: np.ndarray) -> np.ndarray:
     """Eigenvalues after a diagonal (power-of-2, exact) balancing."""
     if A.size == 0:
         return np.zeros(0, complex)
-    Ab = sla.matrix_balance(A, permute=False)[0]
-    return np.linalg.eigvals(Ab)
+    return np.linalg.eigvals(_balance(A))
 
 
 def _max_re(A0, A1, tau):
     return float(np.max(_balanced_eigvals(A0 + A1 / tau).real))
+
+
+def _max_re_many(A0, A1, taus) -> tuple[np.ndarray, np.ndarray]:
+    """``[_max_re(A0, A1, t) for t in taus]`` with the eigenvalue problems in one batch
+    (the same LAPACK computations, so the same numbers), and a mask that is False where
+    ``_max_re`` raises (non-finite matrix, no convergence; the value is then ``nan``)."""
+    taus = np.asarray(taus, dtype=float)
+    out = np.full(taus.size, np.nan)
+    done = np.zeros(taus.size, dtype=bool)
+    if taus.size == 0:
+        return out, done
+    mats = A0[None, :, :] + A1[None, :, :] / taus[:, None, None]
+    bal, idx = [], []
+    for i, M in enumerate(mats):
+        try:
+            bal.append(_balance(M))
+            idx.append(i)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+    if not bal:
+        return out, done
+    try:
+        out[idx] = np.max(np.linalg.eigvals(np.stack(bal)).real, axis=1)
+        done[idx] = True
+    except np.linalg.LinAlgError:         # one matrix did not converge: one at a time
+        for i, B in zip(idx, bal):
+            try:
+                out[i] = float(np.max(np.linalg.eigvals(B).real))
+                done[i] = True
+            except np.linalg.LinAlgError:
+                pass
+    return out, done
 
 
 def _polish_crossing(A0, A1, tau0, iters=8):

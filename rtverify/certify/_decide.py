@@ -226,7 +226,10 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
     route's alternative similarity: tried with Clarabel after the default similarity and
     before the multiprecision step (route ``modal+clarabel``). With ``common_kappa=True`` the
     multiprecision step first solves the SDP with P independent of κ (route
-    ``common_kappa+sdpa_gmp``). Whatever route certifies,
+    ``common_kappa+sdpa_gmp``) and re-solves the full problem in the congruence of its
+    solution (``common_kappa+congruence+…``) before the full multiprecision SDP, which is
+    then skipped (``lmi.box_parameter_stability_refined(congruence_from_common=True)``).
+    Whatever route certifies,
     the certificate counts only after ``Certificate.verify(exact=True)``.
     """
     from lmi import box_parameter_stability_refined
@@ -254,7 +257,8 @@ def _lyapunov_certificate(controller, tau_range, kappa_interval, rate, Ke, use_s
                                            transform=M,
                                            sdpa_options=_SDPA_OPTIONS if use_sdpa else {},
                                            alternatives=() if Hm is None else (("modal", Hm),),
-                                           common_kappa_first=common_kappa)
+                                           common_kappa_first=common_kappa,
+                                           congruence_from_common=common_kappa)
     if tried:
         cert = dataclasses.replace(cert, info=dict(cert.info, attempts=tried + list(
             cert.info.get("attempts", []))))
@@ -275,9 +279,12 @@ def _lmi_route(controller, tau_range, kappa_interval, rate, Ke, use_sdpa, hints=
                          "in the range: parameter-dependent Lyapunov function of an exactly "
                          "similar system, every strict LMI checked in exact arithmetic")
     else:
-        # the strictness of the loop's own route (a hint's problem is normalised differently)
+        # the strictness of the affine P(θ, κ) problem in the route's own coordinates (a
+        # hint's or the modal basis' problem is normalised differently, the common-κ SDP is
+        # a smaller family); the re-solves in a congruence count
         slacks = [a["slack"] for a in attempts if a.get("slack") is not None
-                  and not a["step"].startswith(("hint+", "modal+", "common_kappa+"))]
+                  and not a["step"].startswith(("hint+", "modal+"))
+                  and a["step"] != "common_kappa+sdpa_gmp"]
         out["best_slack"] = max(slacks) if slacks else None
     return out, cert
 
@@ -317,9 +324,10 @@ def certify_loop(controller, tau_m_range_s: tuple[float, float] = DEFAULT_TAU_RA
         Try the centre loop's real modal basis (``modal_preconditioner``) with Clarabel
         before the multiprecision step (cost only; False: the earlier route).
     common_kappa : bool
-        Solve the smaller multiprecision SDP with P independent of κ' before the full one
-        (``lmi.box_parameter_stability(kappa_dependent=False)``; cost only, a certificate
-        from it is checked against the full LMI set; False: the earlier route).
+        Solve the smaller multiprecision SDP with P independent of κ' first
+        (``lmi.box_parameter_stability(kappa_dependent=False)``), then the full problem in
+        the congruence of its solution instead of the full multiprecision SDP (cost only, a
+        certificate is checked against the full LMI set; False: the earlier route).
     stiffness_range_N_per_m : (float, float), optional
         True surface stiffness range [K_lo, K_hi] (N/m); the law keeps dividing by the
         nominal ``stiffness_N_per_m``. The frozen route becomes

@@ -30,7 +30,7 @@ import numpy as np
 from lmi.exact import first_positive_root as _exact_first_root
 from lmi.exact import routh_unstable_count
 from rtverify.certify._crossings import (_balanced_eigvals, _crossings_float, _crossings_ss,
-                                         _loop_affine, _max_re, _nominal_matrix,
+                                         _loop_affine, _max_re, _max_re_many, _nominal_matrix,
                                          _polish_crossing, _refine_crossing,
                                          controller_polynomials, loop_polynomials)
 from rtverify.certify._exact_margin import (_checks_ok, _exact_check, _exact_data,  # noqa: F401
@@ -144,14 +144,13 @@ def _scan_first_instability(A0, A1, tau_claim):
     first stable→unstable step is bisected (40 halvings) and its upper end returned (a τ at
     which the loop is unstable, so the claim was too large); None when the scan agrees."""
     prev = 0.0
-    for t in _SCAN_TAUS_S:
-        if not t < tau_claim * (1 - 1e-6):
-            break
-        try:
-            unstable = _max_re(A0, A1, float(t)) >= 0
-        except (np.linalg.LinAlgError, ValueError, ZeroDivisionError):
+    below = _SCAN_TAUS_S[_SCAN_TAUS_S < tau_claim * (1 - 1e-6)]
+    # one batch of eigenvalue problems (the same numbers as one at a time)
+    re_max_all, computed = _max_re_many(A0, A1, below)
+    for t, re_max, ok in zip(below, re_max_all, computed):
+        if not ok:
             continue
-        if unstable:
+        if re_max >= 0:
             lo, hi = prev, float(t)
             for _ in range(40):
                 mid = 0.5 * (lo + hi) if lo > 0 else hi / 2

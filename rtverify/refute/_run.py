@@ -145,6 +145,17 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _exact(v) -> str:
+    """A design parameter as cache-key text that tells every value apart: a float by its
+    exact bits (``float.hex``), anything else by ``repr`` (``_fmt`` rounds to 6 digits for
+    display, and two values that round alike are different designs)."""
+    if isinstance(v, float):
+        return v.hex()
+    if isinstance(v, (tuple, list)):
+        return "(" + ",".join(_exact(x) for x in v) + ")"
+    return repr(v)
+
+
 def _member_id(name: str, params: dict) -> str:
     return f"{name}[" + ",".join(f"{k}={_fmt(params[k])}" for k in sorted(params)) + "]"
 
@@ -171,7 +182,7 @@ def _design_member(cand, params: dict, disturbance, cache: _Cache, salt: str) ->
             "disturbance" in inspect.signature(cand.design).parameters:
         call["disturbance"] = disturbance
     key = _key("design", {"name": cand.name, "src": _design_source(cand.design),
-                          "params": {k: _fmt(v) for k, v in sorted(call.items())}}, salt)
+                          "params": {k: _exact(v) for k, v in sorted(call.items())}}, salt)
     mid = _member_id(cand.name, params)
     row = cache.get(key)
     if row is not None:
@@ -485,11 +496,7 @@ def _setup(cache_dir, jobs, candidates, tau_grid_s, params, sim_options, progres
                   Ke=float(params.environment.stiffness_N_per_m), jobs=jobs, progress=progress)
 
 
-def _candidate_members(cand, dist, store, salt, kappa, tau_hi) -> list[Member]:
-    """One candidate's grid members and edge members (deduplicated by member id)."""
-    ms = [_design_member(cand, p, dist, store, salt) for p in cand.grid]
-    if cand.edge is not None:
-        ms += _edge_members(cand, dist, store, salt, kappa, tau_hi)
+def _dedup(ms: list[Member]) -> list[Member]:
     seen, out = set(), []
     for m in ms:
         if m.member_id not in seen:
@@ -498,42 +505,79 @@ def _candidate_members(cand, dist, store, salt, kappa, tau_hi) -> list[Member]:
     return out
 
 
-def _design_worker(name, dist, cache_dir, salt, kappa, tau_hi):
-    """Worker: a registered candidate's members, with the cache rows it created."""
+def _candidate_members(cand, dist, store, salt, kappa, tau_hi) -> list[Member]:
+    """One candidate's grid members and edge members (deduplicated by member id)."""
+    ms = [_design_member(cand, p, dist, store, salt) for p in cand.grid]
+    if cand.edge is not None:
+        ms += _edge_members(cand, dist, store, salt, kappa, tau_hi)
+    return _dedup(ms)
+
+
+def _design_worker(task, dist, cache_dir, salt, kappa, tau_hi):
+    """Worker: one design task of a registered candidate, with the cache rows it created.
+
+    ``task`` is ``(name, i)``: grid member ``i`` of the candidate, or its edge members
+    (bisections, in order) for ``i = None``.
+    """
+    name, i = task
     # reads the cache; the rows it creates go back to the caller, which writes them
     store = _Cache(Path(cache_dir) if cache_dir is not None else None, autoflush=False)
-    ms = _candidate_members(get_candidate(name), dist, store, salt, kappa, tau_hi)
+    cand = get_candidate(name)
+    if i is None:
+        ms = _edge_members(cand, dist, store, salt, kappa, tau_hi)
+    else:
+        ms = [_design_member(cand, cand.grid[i], dist, store, salt)]
     return ms, store.pending, store.hits, store.misses
+
+
+def _design_tasks(cands) -> list[tuple]:
+    """The design tasks ``(name, grid index or None for the edge)``, longest first: the
+    surrogate-optimised candidates' grid members (higher controller order first), then the
+    edge bisections, then the remaining grid members."""
+    tasks = []
+    for cand in cands:
+        optimised = "disturbance" in inspect.signature(cand.design).parameters
+        for i, p in enumerate(cand.grid):
+            tasks.append(((0 if optimised else 2, -float(p.get("order", 1))), (cand.name, i)))
+        if cand.edge is not None:
+            tasks.append(((1, 0), (cand.name, None)))
+    tasks.sort(key=lambda t: t[0])                     # stable: ties keep the candidate order
+    return [t for _, t in tasks]
 
 
 def _stage_designs(S: _Setup, dist) -> list[Member]:
     """Every candidate at its grid points and its edge members (deduplicated by member id).
 
-    With more than one worker and registered candidates, the candidates are designed in
-    parallel (one task per candidate; the members are assembled in candidate order, so the
-    result does not depend on the schedule); otherwise one after the other.
+    With more than one worker and registered candidates, the designs run in parallel: one
+    task per grid member and one per candidate's edge bisections (the members are assembled
+    in candidate order, grid then edge, so the result does not depend on the schedule);
+    otherwise one candidate after the other.
     """
-    bar = _bar(len(S.cands), "designs", S.progress)
     registered = all(registry().get(c.name) is c for c in S.cands)
     if S.jobs != 1 and registered and len(S.cands) > 1:
         from rtverify.study._executors import map_unordered
 
         cache_dir = S.store.rc.directory if S.store.rc is not None else None
-        # the surrogate-optimised candidates (the longest tasks) first
-        order = sorted(range(len(S.cands)), key=lambda i: (
-            "disturbance" not in inspect.signature(S.cands[i].design).parameters, i))
-        per: dict[int, list[Member]] = {}
+        tasks = _design_tasks(S.cands)
+        bar = _bar(len(tasks), "designs", S.progress)
+        per: dict[tuple, list[Member]] = {}
         for j, (ms, rows, hits, misses) in map_unordered(
-                _design_worker, [S.cands[i].name for i in order],
-                args=(dist, cache_dir, S.salt, S.kappa, S.tau_hi), jobs=S.jobs):
-            per[order[j]] = ms
+                _design_worker, tasks, args=(dist, cache_dir, S.salt, S.kappa, S.tau_hi),
+                jobs=S.jobs):
+            per[tasks[j]] = ms
             for row in rows:
                 S.store.put(row["key"], {k: v for k, v in row.items() if k != "key"})
             S.store.hits += hits
             S.store.misses += misses
             bar.update(1)
-        members = [m for i in range(len(S.cands)) for m in per[i]]
+        members = []
+        for cand in S.cands:
+            ms = [m for i in range(len(cand.grid)) for m in per[(cand.name, i)]]
+            if cand.edge is not None:
+                ms += per[(cand.name, None)]
+            members += _dedup(ms)
     else:
+        bar = _bar(len(S.cands), "designs", S.progress)
         members = []
         for cand in S.cands:
             members += _candidate_members(cand, dist, S.store, S.salt, S.kappa, S.tau_hi)
@@ -778,17 +822,20 @@ def run_refutation(cache_dir=None, *, jobs: int | None = None, candidates=None,
         t[name] = time.perf_counter() - t0
         return out
 
+    from rtverify.study._executors import shared_workers
+
     # disturbance model for the surrogate-based designs (recomputed, cached)
     dist = timed("disturbance", _disturbance, S.params, S.opt_kw, S.grid, S.store, S.salt)
-    members = timed("design", _stage_designs, S, dist)
-    certs = timed("certify", _stage_certificates, S, members, lmi, lyapunov_hints)
-    designed = [m for m in members if m.controller is not None]
-    sims = timed("simulate", _stage_simulations, S, designed)
-    mdf = pd.DataFrame([_member_row(m, certs.get(m.member_id)) for m in members])
-    t0 = time.perf_counter()
-    if convergence_check:
-        _stage_convergence(S, mdf, sims, designed)
-    t["convergence"] = time.perf_counter() - t0
+    with shared_workers(S.jobs):           # one pool of workers for every stage
+        members = timed("design", _stage_designs, S, dist)
+        certs = timed("certify", _stage_certificates, S, members, lmi, lyapunov_hints)
+        designed = [m for m in members if m.controller is not None]
+        sims = timed("simulate", _stage_simulations, S, designed)
+        mdf = pd.DataFrame([_member_row(m, certs.get(m.member_id)) for m in members])
+        t0 = time.perf_counter()
+        if convergence_check:
+            _stage_convergence(S, mdf, sims, designed)
+        t["convergence"] = time.perf_counter() - t0
     members_df, ranking, ranking_bw, v, v_bw, cap = _stage_rank(mdf, sims, S.grid)
     S.store.flush()
     t["total"] = time.perf_counter() - t_start

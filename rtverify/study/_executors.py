@@ -14,6 +14,7 @@ both failures raise ``SchedulerError`` (a ValueError) at once.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -24,8 +25,8 @@ from typing import Callable, Iterator, Sequence
 
 from rtverify._scheduler import SCHEDULER_TIMEOUT_S, SchedulerError, connect_scheduler
 
-__all__ = ["default_jobs", "executor_slots", "map_unordered", "SchedulerError",
-           "SCHEDULER_TIMEOUT_S"]
+__all__ = ["default_jobs", "executor_slots", "map_unordered", "shared_workers",
+           "SchedulerError", "SCHEDULER_TIMEOUT_S"]
 
 
 
@@ -97,6 +98,37 @@ def executor_slots(jobs: int | None, scheduler=None) -> int:
     return default_jobs() if jobs is None else int(jobs)
 
 
+def _new_pool(workers: int) -> ProcessPoolExecutor:
+    ctx = multiprocessing.get_context("spawn")
+    threads = max(1, default_jobs() // workers)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
+                               initargs=(threads, os.getpid()))
+
+
+#: Pools shared by the maps inside ``shared_workers`` blocks, by number of local jobs.
+_SHARED: dict[int, ProcessPoolExecutor] = {}
+
+
+@contextlib.contextmanager
+def shared_workers(jobs: int | None = None):
+    """Within the block, every local ``map_unordered`` with this many ``jobs`` (default all
+    cores) uses one pool of worker processes, started once, instead of one pool per map
+    (each worker start imports numpy, scipy, numba, cvxpy: seconds of CPU). The work and its
+    results are the same; the pool is shut down at the end of the block. Nested blocks and
+    ``jobs == 1`` reuse what exists / run in this process as before."""
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs <= 1 or jobs in _SHARED:
+        yield
+        return
+    _SHARED[jobs] = pool = _new_pool(jobs)
+    try:
+        yield
+    finally:
+        if _SHARED.get(jobs) is pool:
+            del _SHARED[jobs]
+        pool.shutdown(wait=True)
+
+
 def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int | None = None,
                   scheduler=None) -> Iterator[tuple[int, object]]:
     """Yield ``(index, fn(items[index], *args))`` as the calls finish.
@@ -135,11 +167,12 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
         for i, it in enumerate(items):
             yield i, fn(it, *args)
         return
-    ctx = multiprocessing.get_context("spawn")
-    workers = min(jobs, len(items))
-    threads = max(1, default_jobs() // workers)
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
-                               initargs=(threads, os.getpid()))
+    shared = _SHARED.get(jobs)
+    if shared is not None:
+        pool = shared
+    else:
+        workers = min(jobs, len(items))
+        pool = _new_pool(workers)
     finished = False
     try:
         pending = {pool.submit(fn, it, *args): i for i, it in enumerate(items)}
@@ -151,8 +184,11 @@ def map_unordered(fn: Callable, items: Sequence, *, args: tuple = (), jobs: int 
         finished = True
     finally:
         if finished:
-            pool.shutdown(wait=True)
+            if shared is None:
+                pool.shutdown(wait=True)
         else:
+            if shared is not None:
+                _SHARED.pop(jobs, None)      # the block goes on with a fresh pool, if any
             # interrupted (Ctrl-C, an error, or the consumer stopped): do not wait for the
             # chunks in flight; their results were never stored, so nothing is lost
             procs = list((getattr(pool, "_processes", None) or {}).values())

@@ -140,7 +140,10 @@ def test_multi_time_scale_refutation_members_are_certified(make):
     assert c.status == "certified", c.reason
     assert c.routes["frozen_edge"]["status"] == "certified"
     assert c.routes["lmi_rate"]["status"] == "certified"
-    assert "sdpa" in c.routes["lmi_rate"]["route"]          # the modal basis does not help
+    # the modal basis does not help: the multiprecision step (or the congruence of its
+    # solution) certifies
+    assert c.routes["lmi_rate"]["route"].startswith(("sdpa_gmp", "congruence+",
+                                                     "common_kappa+"))
     assert c.tau_max_s > 1 / 200
 
 
@@ -163,4 +166,29 @@ def test_full_route_certifies_above_the_fast_lmi_column():
     c = certify_loop(make_controller("hinf", 665.0), (1 / 800, 1 / 300))
     assert c.status == "certified"
     assert c.routes["lmi_rate"]["route"] in ("modal+clarabel", "sdpa_gmp", "congruence+clarabel",
-                                             "congruence+sdpa_gmp")
+                                             "congruence+sdpa_gmp",
+                                             "common_kappa+congruence+clarabel",
+                                             "common_kappa+congruence+sdpa_gmp")
+
+
+@pytest.mark.slow
+def test_congruence_of_the_common_kappa_solution_replaces_the_full_multiprecision_sdp():
+    """A member at the certified edge (frozen-stable, Lyapunov LMI infeasible in the affine
+    family): with the common-kappa solution as the congruence's preconditioner the full
+    multiprecision SDP is skipped and recorded so; the decision and its frozen part equal
+    those of the earlier route (full SDP, then its congruence), and so does the sign of the
+    measured strictness."""
+    from rtverify.controller import pd_controller
+
+    c = pd_controller(478.0, 1.0e5)
+    new = certify_loop(c)
+    old = certify_loop(c, modal=False, common_kappa=False)
+    assert new.status == old.status == "not_certified"
+    steps = {a["step"]: a["status"] for a in new.routes["lmi_rate"]["attempts"]}
+    assert steps["sdpa_gmp"] == "skipped" and "congruence+sdpa_gmp" not in steps
+    assert "common_kappa+congruence+sdpa_gmp" in steps
+    assert "skipped" not in {a["status"] for a in old.routes["lmi_rate"]["attempts"]}
+    assert new.routes["frozen_edge"] == {**old.routes["frozen_edge"],
+                                         "wall_s": new.routes["frozen_edge"]["wall_s"]}
+    assert new.routes["lmi_rate"]["best_slack"] < 0 and old.routes["lmi_rate"]["best_slack"] < 0
+    assert "frozen-stable" in new.reason and "strictness" in new.reason

@@ -234,3 +234,41 @@ def test_parallel_designs_equal_the_sequential_ones(tmp_path):
     pd.testing.assert_frame_equal(one.members[cols], two.members[cols])
     pd.testing.assert_frame_equal(one.members[cols], again.members[cols])
     assert two.summary["cache"]["misses"] > 0 and again.summary["cache"]["misses"] == 0
+
+
+def test_design_cache_keys_the_exact_knob_value():
+    """Two knob values that differ in the 8th significant digit (equal when rounded to 6, as
+    in the member id) are two designs with two cache entries; the same value is a hit."""
+    from rtverify.refute._run import _Cache, _design_member, _salt
+
+    calls = []
+
+    def design(omega0_rad_s):
+        calls.append(omega0_rad_s)
+        return pd_controller(omega0_rad_s, 1e6)
+    cand = Candidate("knob_test", "knob test", "pd", design, grid=({"omega0_rad_s": 400.0},))
+    cache, salt = _Cache(None), _salt()
+    a, b = 481.73712, 481.73714                # differ in the 8th digit, equal at 6
+    assert f"{a:.6g}" == f"{b:.6g}"
+    ma = _design_member(cand, {"omega0_rad_s": a}, None, cache, salt)
+    mb = _design_member(cand, {"omega0_rad_s": b}, None, cache, salt)
+    assert ma.member_id == mb.member_id        # the displayed id rounds ...
+    assert calls == [a, b] and len(cache.mem) == 2 and cache.misses == 2   # ... the key not
+    assert controller_key(ma.controller) != controller_key(mb.controller)
+    assert controller_key(ma.controller) == controller_key(pd_controller(a, 1e6))
+    again = _design_member(cand, {"omega0_rad_s": b}, None, cache, salt)
+    assert calls == [a, b] and cache.hits == 1
+    assert controller_key(again.controller) == controller_key(mb.controller)
+
+
+def test_design_tasks_cover_every_grid_member_and_edge_longest_first():
+    from rtverify.refute._run import _design_tasks, _resolve_candidates
+
+    cands = _resolve_candidates(None)
+    tasks = _design_tasks(cands)
+    expect = {(c.name, i) for c in cands for i in range(len(c.grid))} | \
+        {(c.name, None) for c in cands if c.edge is not None}
+    assert len(tasks) == len(expect) and set(tasks) == expect
+    # the surrogate-optimised fixed-order designs of order 3 start first
+    first = get_candidate(tasks[0][0]).grid[tasks[0][1]]
+    assert tasks[0][0] == "fixed_order_opt" and first["order"] == 3

@@ -92,3 +92,27 @@ def test_cli_scheduler_failure_is_one_line_exit_2(tmp_path, address, what):
     assert len(lines) == 1 and "--scheduler" in lines[0] and what in lines[0], r.stderr
     assert not (tmp_path / "out").exists()
     assert wall < 10.0, wall
+
+
+def _pid_of(x):
+    return os.getpid(), x * x
+
+
+def test_shared_workers_reuse_one_pool_with_the_same_results():
+    """Inside ``shared_workers`` two maps run on the same worker processes (started once)
+    and return what separate pools return; after the block the pool is gone."""
+    from rtverify.study import _executors as ex
+
+    def run():
+        return dict(ex.map_unordered(_pid_of, list(range(6)), jobs=2))
+    alone = run()
+    with ex.shared_workers(2):
+        pool = ex._SHARED[2]
+        first, second = run(), run()
+        assert ex._SHARED[2] is pool
+    assert 2 not in ex._SHARED
+    assert {i: v[1] for i, v in first.items()} == {i: i * i for i in range(6)}
+    assert {i: v[1] for i, v in second.items()} == {i: v[1] for i, v in alone.items()}
+    pids = {v[0] for v in first.values()} | {v[0] for v in second.values()}
+    assert os.getpid() not in pids and len(pids) <= 2          # the same two workers
+    assert not ({v[0] for v in alone.values()} & pids)        # not the earlier pool's
