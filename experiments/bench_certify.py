@@ -13,7 +13,9 @@ configurations, rate-bounded):
 ``now``
     the same, with the centre loop's real modal basis tried by Clarabel before the
     multiprecision step (route ``modal+clarabel``) and the smaller multiprecision SDP with P
-    independent of the configuration before the full one (``common_kappa+sdpa_gmp``).
+    independent of the configuration before the full one (``common_kappa+sdpa_gmp``), whose
+    solution preconditions the congruence re-solve of the full problem
+    (``common_kappa+congruence+…``; the full multiprecision SDP is then skipped).
 
 Every certificate counts only after the exact re-check, in both routes. CPU seconds are those
 of this process (SDPA and Clarabel run in it).
