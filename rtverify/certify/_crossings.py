@@ -302,7 +302,9 @@ def _crossings_ss(A0: np.ndarray, A1: np.ndarray, tau_max_search: float = 10.0,
     scanned = _scan
     if _scan:
         grid = np.logspace(-6, math.log10(tau_max_search), 80)
-        f = np.array([_max_re(A0, A1, t) for t in grid])
+        f, computed = _max_re_many(A0, A1, grid)          # one batch, the same numbers
+        if not computed.all():                            # raise what one at a time raises
+            f = np.array([_max_re(A0, A1, t) for t in grid])
         for i in range(grid.size - 1):
             if (f[i] < 0) != (f[i + 1] < 0):
                 from scipy.optimize import brentq
