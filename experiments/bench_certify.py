@@ -53,7 +53,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Earlier measurements of the refutation's cold run (s), quoted next to this run's.
 EARLIER_REFUTE_COLD_S = {"2 idle cores, previous release": 237.0,
                          "2 cores at load up to 14, previous release (CPU of the "
-                         "certificates 1660 s)": 975.1}
+                         "certificates 1660 s)": 975.1,
+                         "2 cores at load 2, before the per-member designs and the "
+                         "congruence of the common-kappa solution (434 s CPU)": 280.9}
 #: The cold-run target (s, 2 idle cores) the run is compared with.
 TARGET_COLD_S = 120.0
 #: Result tables of the committed refutation run.

@@ -565,10 +565,11 @@ def box_parameter_stability_refined(A0, A1, A2, theta_interval, kappa_interval, 
     congruence_from_common : bool
         With ``common_kappa_first``: steps 3-4 from that smaller SDP's P̂ (the full
         κ-dependent problem re-solved in the congruence y = R x, P̂_mid = RᵀR; routes
-        ``common_kappa+congruence+clarabel`` / ``…+sdpa_gmp``). When that re-solve ran, step 2
-        and its congruence are skipped: they would search the same affine P(θ, κ) family, only
-        in other coordinates (recorded as a ``skipped`` attempt). Cost only: whatever
-        certifies is checked exactly like any other candidate.
+        ``common_kappa+congruence+clarabel`` / ``…+sdpa_gmp``). When that re-solve returned a
+        solution (a measured strictness), step 2 and its congruence are skipped: they would
+        search the same affine P(θ, κ) family, only in other coordinates (recorded as a
+        ``skipped`` attempt); otherwise they run as before. Cost only: whatever certifies is
+        checked exactly like any other candidate.
 
     Returns
     -------
