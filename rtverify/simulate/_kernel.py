@@ -38,6 +38,10 @@ from rtverify.closedloop._kernel import hybrid_signals, measured_signals
 
 __all__ = ["run_batch"]
 
+#: Largest number of floats held at once for the commands of shared noise-free twins
+#: (32 MB).
+_TWIN_BLOCK_VALUES = 4_000_000
+
 
 @numba.njit(cache=True)
 def _clip(x, L):
@@ -397,7 +401,7 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
               rec_et, rec_eF, rec_x, rec_tau, rec_eFm, metrics, diverged_at, contact_lost, final,
               deviation, late_dev, ext_diverged,
               mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, limits, sat_count,
-              noise_rms, twin_diverged_at):
+              noise_rms, twin_diverged_at, twin_group, twin_rep):
     """Integrate every scenario of the batch; results are written into the output arrays.
 
     P[i] is scenario i's parameter row (``pack_params``). metrics[:, :] = (Σw e_t², Σw e_F²,
@@ -416,6 +420,13 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
     (deviation, late_dev, ext_diverged) and twin_diverged_at come from the noise-free twin,
     noise_rms[i] = Σw (τ − τ_twin)² over the metric window, and the other outputs from the
     noisy run.
+
+    Shared twins: noisy scenarios whose inputs are identical except for the noise
+    (``twin_group[i] = g ≥ 0``) share one twin, integrated once for the representative
+    scenario ``twin_rep[g]`` (the same computation each of them would make, so every output
+    is unchanged); ``twin_group[i] = −1``: the scenario integrates its own twin, if noisy.
+    The shared twins are integrated in blocks so that their stored commands take at most
+    ``_TWIN_BLOCK_VALUES`` floats.
     """
     N = y_init.shape[0]
     q = period_steps
@@ -425,6 +436,8 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
         frac_q = 0.0
     ring_n = qi + 3
     for i in numba.prange(N):
+        if twin_group[i] >= 0:
+            continue
         noisy = m_n[i] > 0
         n_tr = n_steps + 1 if noisy else 1
         tau_ref = np.zeros((n_tr, 2))
@@ -474,3 +487,73 @@ def run_batch(P, n_steps, n_ext, h, n_metric0, period_steps, Phi_f, G_f, Phi_h, 
         sat_count[i, 1] = cnt[1]
         noise_rms[i, 0] = acc[0]
         noise_rms[i, 1] = acc[1]
+    G = twin_rep.shape[0]
+    if G == 0:
+        return
+    # the members of each shared-twin group, contiguous: order[off[g]:off[g + 1]]
+    off = np.zeros(G + 1, dtype=np.int64)
+    for i in range(N):
+        if twin_group[i] >= 0:
+            off[twin_group[i] + 1] += 1
+    for g in range(G):
+        off[g + 1] += off[g]
+    order = np.empty(off[G], dtype=np.int64)
+    fill = off[:G].copy()
+    for i in range(N):
+        g = twin_group[i]
+        if g >= 0:
+            order[fill[g]] = i
+            fill[g] += 1
+    blk = max(1, min(G, _TWIN_BLOCK_VALUES // (2 * (n_steps + 1))))
+    n_per = deviation.shape[1]
+    for b0 in range(0, G, blk):
+        b1 = min(G, b0 + blk)
+        nb = b1 - b0
+        refs = np.zeros((nb, n_steps + 1, 2))
+        t_div = np.full(nb, np.nan)
+        t_ext = np.zeros(nb, dtype=np.bool_)
+        t_late = np.full(nb, np.nan)
+        t_dev = np.full((nb, n_per), np.nan)
+        for gg in numba.prange(nb):
+            r = twin_rep[b0 + gg]
+            late = np.full(1, np.nan)
+            cnt = np.zeros(2, dtype=np.int64)
+            acc = np.zeros(2)
+            tdiv, _, text = _run_one(
+                r, P[r], n_steps, n_ext, h, n_metric0, q, qi, frac_q, ring_n,
+                Phi_f[r], G_f[r], Phi_h[r], G_h[r], Cc[r], D[r], Dd[r], has_lag[r],
+                inv_tau[r], rate_in[r], z_init[r], y_init[r], max_pos, max_force, settle_N,
+                rec_stride, rec_et[:, r], rec_eF[:, r], rec_x[:, r], rec_tau[:, r], rec_eFm[:, r],
+                metrics[r], t_dev[gg], late, final[r], False,
+                mode[r], m_s[r], delay[r], Ad[r], Bd[r], Cd[r], Ddisc[r], Dback[r], noise[r],
+                0, limits[r], cnt, refs[gg], 1, acc)
+            t_div[gg] = tdiv
+            t_ext[gg] = text
+            t_late[gg] = late[0]
+        for p in numba.prange(off[b1] - off[b0]):
+            i = order[off[b0] + p]
+            gg = twin_group[i] - b0
+            twin_diverged_at[i] = t_div[gg]
+            ext_diverged[i] = t_ext[gg]
+            late_dev[i] = t_late[gg]
+            for j in range(n_per):
+                deviation[i, j] = t_dev[gg, j]
+            dummy_dev = np.full(n_per, np.nan)
+            dummy_late = np.full(1, np.nan)
+            cnt = np.zeros(2, dtype=np.int64)
+            acc = np.zeros(2)
+            ref2 = 2 if math.isnan(t_div[gg]) else 0
+            div_t, lost, _ = _run_one(
+                i, P[i], n_steps, 0, h, n_metric0, q, qi, frac_q, ring_n,
+                Phi_f[i], G_f[i], Phi_h[i], G_h[i], Cc[i], D[i], Dd[i], has_lag[i],
+                inv_tau[i], rate_in[i], z_init[i], y_init[i], max_pos, max_force, settle_N,
+                rec_stride, rec_et[:, i], rec_eF[:, i], rec_x[:, i], rec_tau[:, i], rec_eFm[:, i],
+                metrics[i], dummy_dev, dummy_late, final[i], True,
+                mode[i], m_s[i], delay[i], Ad[i], Bd[i], Cd[i], Ddisc[i], Dback[i], noise[i],
+                m_n[i], limits[i], cnt, refs[gg], ref2, acc)
+            diverged_at[i] = div_t
+            contact_lost[i] = lost
+            sat_count[i, 0] = cnt[0]
+            sat_count[i, 1] = cnt[1]
+            noise_rms[i, 0] = acc[0]
+            noise_rms[i, 1] = acc[1]

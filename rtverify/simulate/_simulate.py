@@ -516,6 +516,27 @@ def _condition_arrays(scenarios, params, h, n_steps, n_ext, n_ctrl):
     return P, y_init, mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n, limits
 
 
+def _twin_groups(m_n, *arrays) -> tuple[np.ndarray, np.ndarray]:
+    """(twin_group, twin_rep) of the kernel: the noisy scenarios whose per-scenario inputs
+    ``arrays`` are byte-identical (they differ only in the noise) share one noise-free twin.
+
+    twin_group[i] is the group of scenario i (−1: not noisy, or alone in its group) and
+    twin_rep[g] the first scenario of group g.
+    """
+    N = len(m_n)
+    groups: dict = {}
+    for i in np.flatnonzero(np.asarray(m_n) > 0):
+        key = b"".join(np.ascontiguousarray(a[i]).tobytes() for a in arrays)
+        groups.setdefault(key, []).append(int(i))
+    twin_group = np.full(N, -1, dtype=np.int64)
+    reps = []
+    for members in groups.values():
+        if len(members) > 1:
+            twin_group[members] = len(reps)
+            reps.append(members[0])
+    return twin_group, np.array(reps, dtype=np.int64)
+
+
 def _run(scenarios, params, opt, h, n_steps, stride):
     """One kernel call for the batch at step h (s); returns the raw output arrays."""
     N = len(scenarios)
@@ -561,7 +582,9 @@ def _run(scenarios, params, opt, h, n_steps, stride):
               out["rec_x"], out["rec_tau"], out["rec_eFm"], out["metrics"], out["diverged_at"],
               out["contact_lost"], out["final"], out["deviation"], out["late_dev"],
               out["ext_diverged"], mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, noise, m_n,
-              limits, out["sat_count"], out["noise_acc"], out["twin_diverged_at"])
+              limits, out["sat_count"], out["noise_acc"], out["twin_diverged_at"],
+              *_twin_groups(m_n, P, Phi_f, G_f, Phi_h, G_h, C, D, Dd, has_lag, inv_tau, rate,
+                            Z0, y_init, mode, m_s, delay, Ad, Bd, Cd, Ddisc, Dback, limits))
     out["period"] = period
     out["n_metric0"] = n_metric0
     return out

@@ -299,3 +299,28 @@ def test_noise_induced_drive_command_matches_the_discrete_lyapunov_rms():
     se = ms.std(axis=0, ddof=1) / math.sqrt(len(sc))
     assert np.all(np.abs(mean - pred**2) < 4 * se), (np.sqrt(mean) / pred, se / mean)
     assert np.all(se / mean < 0.05)
+
+
+def test_shared_noise_free_twins_give_every_run_its_own_bits():
+    """Noisy runs that differ only in the noise (σ, seed) share one noise-free twin in a
+    batch; every output equals that of the run alone (which integrates its own twin), also
+    when the shared twin diverges."""
+    from rtverify.simulate._simulate import _twin_groups
+
+    base = dict(sample_period_s=1 / 2000, delay_samples=1, torque_limit=(3000.0, 130.0))
+    fast = design_controller("pd", 2000.0).force_controller   # unstable when sampled
+    sc = [Scenario(c_, tau, f"{k}", EC(noise_std_N=s, seed=seed, **base))
+          for k, (c_, tau) in enumerate([(HINF, 1 / 400), (PD, 1 / 800), (fast, 1 / 200)])
+          for s in (0.2, 1.0) for seed in (1, 2)]
+    sc.append(Scenario(PD, 1 / 800, "no noise", EC(**base)))
+    batch = simulate(sc, options=SHORT)
+    for i, s in enumerate(sc):
+        _assert_same(batch, i, simulate([s], options=SHORT), 0, f"alone {i}")
+    assert np.isnan(batch.twin_diverged_at_s[:8]).all()
+    assert not np.isnan(batch.twin_diverged_at_s[8:12]).any()
+    # the grouping itself: three groups of four, the noise-free run in none
+    m_n = np.array([4] * 12 + [0])
+    keys = np.repeat(np.arange(3), 4).tolist() + [0]
+    g, rep = _twin_groups(m_n, np.array(keys, float)[:, None])
+    assert g.tolist() == [0] * 4 + [1] * 4 + [2] * 4 + [-1]
+    assert rep.tolist() == [0, 4, 8]
