@@ -433,7 +433,8 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
                         nominal_stiffness_N_per_m: float | None = None,
                         params: StudyParams | None = None,
                         lag_on_force_compensation: bool = True, max_boxes: int = 400,
-                        common: bool = True, _survey_only: bool = False) -> SampledCertificate:
+                        common: bool = True, probe: bool = True, vertex_sdp: bool = True,
+                        _survey_only: bool = False) -> SampledCertificate:
     """Prove the sampled-data loop Schur stable over τ_m × configurations, or find a witness.
 
     Parameters
@@ -461,6 +462,15 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
         Budget of sub-box tests.
     common : bool
         Also test one common P on all sub-boxes.
+    probe : bool
+        First test one sub-box of 1/``max_boxes`` of each parameter range around the centre
+        and answer ``not_certified`` at once when it fails (a budget test: the subdivision
+        could not reach such sizes; it decides nothing about stability).
+    vertex_sdp : bool
+        When the Stein candidate P of a sub-box fails, also try the float vertex SDP
+        candidate (``lmi.discrete.schur_certificate_taylor(robust_fallback=)``): fewer
+        sub-boxes, but each failed one costs a Clarabel solve (tens of ms to seconds), so
+        without it a larger ``max_boxes`` is usually cheaper. What is proved is the same.
 
     Returns
     -------
@@ -553,6 +563,24 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
     done_boxes = []
     tested = 0
     with working_precision(_PREC):
+        if probe and max_boxes > 1:
+            # budget probe: a box of 1/max_boxes of every parameter range around the centre;
+            # when even that is not certified, subdivision within the budget is hopeless
+            # (near-defective eigenvalues close to 1 need boxes far smaller)
+            pb = []
+            for k in range(3):
+                lo, hi = box0[2 * k], box0[2 * k + 1]
+                m, h = 0.5 * (lo + hi), 0.5 * (hi - lo) / max_boxes
+                pb += [m - h, m + h] if hi > lo else [lo, hi]
+            tested += 1
+            pc = schur_certificate_taylor(*_taylor_loop(kd, tuple(pb), d, lag), prec=_PREC,
+                                          robust_fallback=vertex_sdp)
+            if not pc.certified and not pc.reason.startswith("midpoint not Schur"):
+                return done("not_certified", "budget probe: the sub-box of 1/"
+                            f"{max_boxes} of each parameter range around the centre is not "
+                            f"certified ({pc.reason}); subdivision within max_boxes = "
+                            f"{max_boxes} cannot reach the sizes needed (no unstable member "
+                            "found)", max_spectral_radius=rho_max)
         while queue:
             if tested >= max_boxes:
                 return done("not_certified", f"subdivision budget exhausted: {len(done_boxes)} "
@@ -562,7 +590,8 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
             box = queue.popleft()
             tested += 1
             M0, ders, widths = _taylor_loop(kd, box, d, lag)
-            cert = schur_certificate_taylor(M0, ders, widths, prec=_PREC)
+            cert = schur_certificate_taylor(M0, ders, widths, prec=_PREC,
+                                            robust_fallback=vertex_sdp)
             if cert.certified:
                 done_boxes.append(box)
                 continue

@@ -209,3 +209,29 @@ def test_bad_sampling_inputs(kw, match):
     T = args.pop("sample_period_s")
     with pytest.raises(ValueError, match=match):
         sampled_certificate(pd_controller(400.0, 4e5), TAU, T, **args)
+
+
+def test_budget_probe_stops_early_without_a_stability_claim():
+    """The H2 lag-cover design at T_s = 1/4000 s has a near-defective pair of slow
+    eigenvalues (|λ| ≈ 1 − 4·10⁻⁶): the probe box of 1/400 of each range is not certified,
+    so the certificate answers not_certified at once (no witness, no claim), while the float
+    spectral radius stays below 1; a PD with the same budget is certified through the probe."""
+    from rtverify.certify import kappa_range_at_stiffness
+    from rtverify.refute.candidates import design_h2_lag_cover, design_pd_paper
+
+    h2 = design_h2_lag_cover(200.0)
+    args = dict(delay_samples=1, prewarp_rad_s=1000.0, stiffness_range_N_per_m=(1e6, 1e6),
+                common=False)
+    c = sampled_certificate(h2, (1 / 800, 1 / 200), 2.5e-4, **args)
+    assert c.status == "not_certified" and c.witness is None
+    assert c.reason.startswith("budget probe") and c.boxes == 0
+    assert 0.999 < c.max_spectral_radius < 1.0
+    k0, k1 = kappa_range_at_stiffness(1e6)
+    kd = discretise_controller(h2, 2.5e-4, "tustin", 1000.0)
+    for tau in (1 / 800, 1 / 200):
+        for kap in (k0, k1):
+            M = sampled_loop_matrix(kd, tau, kap, delay_samples=1)
+            assert max(abs(np.linalg.eigvals(M))) > 1 - 1e-5
+    pd_ = sampled_certificate(design_pd_paper(200.0, 3.0e4), (1 / 800, 1 / 200), 2.5e-4,
+                              **args)
+    assert pd_.certified and pd_.boxes >= 1
