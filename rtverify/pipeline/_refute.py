@@ -80,6 +80,13 @@ def refute(out_dir, *, jobs: int | None = None, candidates=None,
     return summary
 
 
+#: The command that writes the committed realistic results (``paper/realistic/``).
+REALISTIC_SCRIPT = ("python experiments/refute.py --config experiments/configs/realistic.toml "
+                    "--paper")
+#: Modules whose code the realistic results depend on (with everything they import).
+REALISTIC_MODULES = ("rtverify.refute._realistic", "rtverify.report._realistic")
+
+
 def refute_realistic(out_dir, config, *, jobs: int | None = None, scheduler=None,
                      params: StudyParams | None = None, cache: bool = True,
                      progress: bool = True, write: bool = True,
@@ -123,6 +130,14 @@ def refute_realistic(out_dir, config, *, jobs: int | None = None, scheduler=None
     result = run_realistic(cfg, out / "cache" if cache else None, jobs=jobs,
                            scheduler=scheduler, params=params, progress=progress)
     result.summary["provenance"] = prov
+    # the code version (rtverify.report.code_version: every rtverify / lmi module the
+    # scenario imports, comments and docstrings excluded): the docs test fails when the
+    # committed results are from older code
+    from rtverify.report._docs import code_version
+
+    result.summary["script"] = REALISTIC_SCRIPT
+    result.summary["modules"] = list(REALISTIC_MODULES)
+    result.summary["code_version"] = code_version(REALISTIC_MODULES)
     if write:
         result.summary["files"] = write_realistic(out, result)
     return result.summary

@@ -15,7 +15,11 @@ Schema (units in the key names; every key optional unless marked)::
                      noise_std_N = AXIS           σ of the force-sensor noise (N)  (required)
                      seeds = [1, 2]               noise seeds (ints >= 0)
                      torque_limit = [L_F, L_M]    drive limits (N, N·m), or one value
-    [criterion]      beat_rtol = 0.05, kappa_points = 5
+    [criterion]      beat_rtol = 0.05, kappa_points = 5,
+                     certificate_max_boxes = 400  sub-box budget of each sampled-data
+                                                  certificate (ints >= 1)
+                     step_rtol = 0.02             half-step check of the leaders: largest
+                                                  relative change of their results at dt/2
     [[candidates]]   name = "pd"                  a registered candidate          (required)
                      grid = {omega0_rad_s = [...], delta_rad_s = [...]}
                                                   design keyword arguments; the product of
@@ -80,6 +84,8 @@ class RealisticConfig:
     beat_rtol: float
     kappa_points: int
     candidates: tuple          # of CandidateGrid
+    certificate_max_boxes: int = 400
+    step_rtol: float = 0.02
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -100,6 +106,8 @@ class RealisticConfig:
                 "noise_std_N": list(self.noise_std_N), "seeds": list(self.seeds),
                 "torque_limit": None if self.torque_limit is None else list(self.torque_limit),
                 "beat_rtol": self.beat_rtol, "kappa_points": self.kappa_points,
+                "certificate_max_boxes": self.certificate_max_boxes,
+                "step_rtol": self.step_rtol,
                 "candidates": {c.name: [dict(p) for p in c.params] for c in self.candidates}}
 
 
@@ -170,6 +178,18 @@ def _kappa_points(v):
     return v
 
 
+def _max_boxes(v):
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        _fail("an integer >= 1", v)
+    return v
+
+
+def _step_rtol(v):
+    if not isinstance(v, numbers.Real) or isinstance(v, bool) or not 0 < v < 1:
+        _fail("a number in (0, 1)", v)
+    return float(v)
+
+
 def _beat(v):
     if not isinstance(v, numbers.Real) or isinstance(v, bool) or not 0 <= v < 1:
         _fail("a number in [0, 1)", v)
@@ -211,6 +231,8 @@ class _ConditionsTable(_Table):
 class _CriterionTable(_Table):
     beat_rtol: Annotated[float, BeforeValidator(_beat)] = 0.05
     kappa_points: Annotated[int, BeforeValidator(_kappa_points)] = 5
+    certificate_max_boxes: Annotated[int, BeforeValidator(_max_boxes)] = 400
+    step_rtol: Annotated[float, BeforeValidator(_step_rtol)] = 0.02
 
 
 class _CandidateTable(_Table):
@@ -361,7 +383,9 @@ def parse_realistic_config(raw: dict, *, source: str = "<config>") -> RealisticC
         discretisation=c.discretisation, prewarp=c.prewarp, prewarp_cap=c.prewarp_cap,
         noise_std_N=tuple(sorted(c.noise_std_N)), seeds=c.seeds, torque_limit=c.torque_limit,
         beat_rtol=doc.criterion.beat_rtol, kappa_points=doc.criterion.kappa_points,
-        candidates=tuple(cands), raw=raw)
+        candidates=tuple(cands), raw=raw,
+        certificate_max_boxes=doc.criterion.certificate_max_boxes,
+        step_rtol=doc.criterion.step_rtol)
 
 
 def load_realistic_config(path: str | os.PathLike) -> RealisticConfig:

@@ -9,11 +9,17 @@ The criterion (documented in docs/refute.md, "Realistic scenario", before the ru
   closed-loop bandwidth ω_b (capped at ``prewarp_cap`` · π/T_s), force-sensor noise
   σ ∈ ``noise_std_N`` held per sample (one reading per T_s) with every seed, the drive limits
   ``torque_limit``, τ_m ∈ ``tau_m_s``;
-* **qualification at T_s** — (i) the exactly discretised frozen sampled loop
+* **qualification at T_s** — (i) screen: the exactly discretised frozen sampled loop
   (``rtverify.certify.sampled_loop_matrix``) has spectral radius < 1 at every member of the
   grid τ_m ∈ {τ_lo, mid, τ_hi} × K_e × ``kappa_points`` configurations κ' (floating point:
-  a screen, not a proof); (ii) every simulation at that T_s (every τ_m, K_e, σ, seed) is stable
-  with contact kept;
+  it only decides what is simulated); (ii) every simulation at that T_s (every τ_m, K_e, σ,
+  seed) is stable with contact kept; (iii) proof: at every K_e the sampled-data certificate
+  (:func:`rtverify.certify.sampled_certificate`: exact ZOH discretisation of plant and lag
+  in arb ball arithmetic, a discrete Lyapunov certificate per sub-box) is ``certified``
+  over the whole interval [τ_lo, τ_hi] × every configuration κ' of that surface, within a
+  budget of ``certificate_max_boxes`` sub-boxes. A design passing (i)–(ii) but not (iii)
+  is *screened only*: it is reported with the certificate's reason, and the verdicts are
+  computed twice, on the proven designs (the headline) and on the screened ones;
 * **ranking at T_s** — the worst-case RMS normal force error over all runs at T_s, and the
   noise amplification: the worst-case RMS of the prismatic drive command caused by the noise
   (the run minus its noise-free twin) per newton of σ; the Pareto front of the two;
@@ -39,7 +45,8 @@ import pandas as pd
 
 from rtverify.model import EvaluationConditions, StudyParams
 from rtverify.refute._config import RealisticConfig
-from rtverify.refute._run import _Cache, _design_member, _salt, _simulate_all
+from rtverify.refute._run import (_Cache, _design_member, _fc_from_row, _fc_to_row, _f,
+                                  _key, _salt, _simulate_all, controller_key)
 from rtverify.refute.candidates import closed_loop_bandwidth, get_candidate
 
 __all__ = ["run_realistic", "RealisticRefutation", "evaluate_members", "pareto_front",
@@ -132,7 +139,7 @@ def pareto_front(error, gain) -> np.ndarray:
 
 
 def evaluate_members(members: pd.DataFrame, stability: pd.DataFrame, sims: pd.DataFrame,
-                     expected_runs: int) -> pd.DataFrame:
+                     expected_runs: int, *, require_certificate: bool = True) -> pd.DataFrame:
     """Qualify and score every member on one slice of conditions (pure function).
 
     Parameters
@@ -140,20 +147,30 @@ def evaluate_members(members: pd.DataFrame, stability: pd.DataFrame, sims: pd.Da
     members : DataFrame
         ``member_id``, ``candidate``, ``family`` (one row per design).
     stability : DataFrame
-        ``member_id``, ``spectral_radius`` of the slice (one row per K_e of the slice).
+        ``member_id``, ``spectral_radius`` of the slice (one row per K_e of the slice) and,
+        when ``require_certificate``, ``certificate`` (the sampled-data certificate's status,
+        or None where none was computed) and ``certificate_reason``.
     sims : DataFrame
         The slice's runs: ``member_id``, ``stable``, ``contact_lost``, ``rms_force_N``,
         ``noise_std_N``, ``rms_noise_drive_F_N``, ``saturated_F``, ``saturated_M``.
     expected_runs : int
         Runs a member must have in the slice (every τ_m, K_e, σ, seed of it).
+    require_certificate : bool
+        Qualify only members whose certificate is ``certified`` at every K_e of the slice
+        (False: the screen and the runs suffice).
 
     Returns
     -------
     DataFrame
         ``members`` plus ``max_spectral_radius``, ``n_runs``, ``worst_rms_force_N``,
         ``noise_gain`` (worst RMS noise-caused prismatic command per N of σ, N/N),
-        ``saturated_samples``, ``qualified``, ``reason``.
+        ``saturated_samples``, ``screened`` (screen and runs passed), ``certificate``
+        (``certified`` when every K_e of the slice is, else the status of the first that is
+        not: ``unstable`` / ``not_certified`` / None), ``qualified``, ``reason``.
     """
+    if require_certificate and "certificate" not in stability.columns:
+        raise ValueError("`stability` needs a 'certificate' column when "
+                         "require_certificate=True")
     out = []
     for _, m in members.iterrows():
         mid = m["member_id"]
@@ -171,6 +188,21 @@ def evaluate_members(members: pd.DataFrame, stability: pd.DataFrame, sims: pd.Da
             why.append(f"simulation ({bad} of {len(g)} runs unstable or lost contact)"
                        if len(g) == expected_runs else
                        f"simulation ({len(g)} of {expected_runs} runs)")
+        screened = not why
+        cert = None
+        if "certificate" in st.columns and len(st):
+            bad = st[st["certificate"] != "certified"].sort_values(
+                "stiffness_N_per_m" if "stiffness_N_per_m" in st.columns else "member_id")
+            cert = "certified" if bad.empty else bad["certificate"].iloc[0]
+            if require_certificate and screened and not bad.empty:
+                b = bad.iloc[0]
+                at = (f" at K_e = {float(b['stiffness_N_per_m']):.6g} N/m"
+                      if "stiffness_N_per_m" in bad.columns else "")
+                why.append(f"sampled-data certificate {b['certificate'] or 'not computed'}"
+                           f"{at}" + (f" ({b['certificate_reason']})"
+                                      if "certificate_reason" in bad.columns
+                                      and isinstance(b["certificate_reason"], str)
+                                      and b["certificate_reason"] else ""))
         good = not why
         gain = math.nan
         if good and len(g):
@@ -182,6 +214,7 @@ def evaluate_members(members: pd.DataFrame, stability: pd.DataFrame, sims: pd.Da
                         noise_gain=float(gain) if good else math.nan,
                         saturated_samples=int(g[["saturated_F", "saturated_M"]].sum().sum())
                         if len(g) else 0,
+                        screened=screened, certificate=cert,
                         qualified=good, reason="; ".join(why)))
     return pd.DataFrame(out)
 
@@ -287,6 +320,58 @@ def _answer(x) -> str:
 
 def _g(v) -> str:
     return f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
+
+
+# ============================================================================ certificates
+def _sampled_cert_worker(item, params):
+    """Worker: the sampled-data certificate of one (design, T_s, K_e) as a row.
+
+    Without the vertex-SDP fallback (each failed sub-box would cost a Clarabel solve): a
+    sub-box test then takes milliseconds, so a larger sub-box budget is cheaper.
+    """
+    from rtverify.certify import sampled_certificate
+
+    ctrl, T, K, tau_lo, tau_hi, d, disc, wp, max_boxes = item
+    r = sampled_certificate(_fc_from_row(ctrl), (tau_lo, tau_hi), T, delay_samples=d,
+                            discretisation=disc, prewarp_rad_s=wp,
+                            stiffness_range_N_per_m=(K, K), params=params, common=False,
+                            max_boxes=max_boxes, vertex_sdp=False)
+    return {"status": r.status, "reason": r.reason, "boxes": int(r.boxes),
+            "wall_s": float(r.wall_s), "witness": r.witness}
+
+
+def _certificates(todo, config, params, store, salt, jobs, scheduler, progress):
+    """Certificate rows for ``todo`` = [(controller, T_s, K_e, ω_p)], through the cache."""
+    from rtverify._progress import progress_bar
+    from rtverify.study._executors import map_unordered
+
+    tau = (float(min(config.tau_m_s)), float(max(config.tau_m_s)))
+    out, work = {}, []
+    for i, (c, T, K, wp) in enumerate(todo):
+        key = _key("sampled_certificate", {
+            "ctrl": controller_key(c), "T": _f(T), "K": _f(K), "tau": [_f(t) for t in tau],
+            "d": config.delay_samples, "disc": config.discretisation,
+            "wp": None if wp is None else _f(wp), "max_boxes": config.certificate_max_boxes,
+            "vertex_sdp": False,
+            "params": repr(params)}, salt)
+        row = store.get(key)
+        if row is not None:
+            out[i] = row
+        else:
+            work.append((i, key, (_fc_to_row(c), float(T), float(K), *tau,
+                                  config.delay_samples, config.discretisation, wp,
+                                  config.certificate_max_boxes)))
+    bar = progress_bar(len(todo), "certificates", enabled=progress, unit="cert")
+    bar.update(len(todo) - len(work))
+    for idx, row in map_unordered(_sampled_cert_worker, [w[2] for w in work], args=(params,),
+                                  jobs=jobs, scheduler=scheduler):
+        i, key, _ = work[idx]
+        store.put(key, row)
+        out[i] = row
+        bar.update(1)
+    bar.close()
+    store.flush()
+    return [out[i] for i in range(len(todo))]
 
 
 # ============================================================================ run
@@ -402,10 +487,11 @@ def run_realistic(config: RealisticConfig, cache_dir=None, *, jobs: int | None =
                             & (stab_df["stiffness_N_per_m"] == K)]["spectral_radius"].iloc[0]
                 if not (r < 1.0):
                     continue            # not Schur: excluded at this (T_s, K_e), not simulated
-                for sigma in config.noise_std_N:
-                    for seed in (config.seeds if sigma > 0 else config.seeds[:1]):
-                        cond = member_conditions(config, bw[m.member_id], T, K, sigma, seed)
-                        for tau in config.tau_m_s:
+                # τ_m outside σ and seed: the runs sharing a noise-free twin are adjacent
+                for tau in config.tau_m_s:
+                    for sigma in config.noise_std_N:
+                        for seed in (config.seeds if sigma > 0 else config.seeds[:1]):
+                            cond = member_conditions(config, bw[m.member_id], T, K, sigma, seed)
                             runs.append((m.controller, tau, cond))
                             meta.append({"member_id": m.member_id, "sample_period_s": T,
                                          "stiffness_N_per_m": K, "noise_std_N": sigma,
@@ -419,6 +505,38 @@ def run_realistic(config: RealisticConfig, cache_dir=None, *, jobs: int | None =
         sims = pd.DataFrame(columns=list(meta[0]) if meta else ["member_id"])
     store.flush()
 
+    # proof: the sampled-data certificate of every (design, T_s, K_e) that passed the screen
+    # and all of its runs (the only ones that can qualify)
+    t0 = time.perf_counter()
+    by_id = {m.member_id: m for m in designed}
+    ok_slice = set()
+    if len(sims):
+        g = sims.groupby(["member_id", "sample_period_s", "stiffness_N_per_m"])
+        for k, grp in g:
+            if bool(grp["stable"].astype(bool).all()) and \
+                    not bool(grp["contact_lost"].astype(bool).any()):
+                ok_slice.add(k)
+    cert_idx, cert_todo = [], []
+    for i, r in stab_df.iterrows():
+        k = (r["member_id"], r["sample_period_s"], r["stiffness_N_per_m"])
+        if r["spectral_radius"] < 1.0 and k in ok_slice:
+            T = r["sample_period_s"]
+            cert_idx.append(i)
+            cert_todo.append((by_id[k[0]].controller, T, k[2],
+                              prewarp_rad_s(config, bw[k[0]], T)))
+    cert_rows = _certificates(cert_todo, config, params, store, salt, jobs, scheduler,
+                              progress)
+    stab_df["certificate"] = None
+    stab_df["certificate_reason"] = ""
+    stab_df["certificate_boxes"] = 0
+    stab_df["certificate_wall_s"] = math.nan
+    for i, cr in zip(cert_idx, cert_rows):
+        stab_df.at[i, "certificate"] = cr["status"]
+        stab_df.at[i, "certificate_reason"] = cr["reason"]
+        stab_df.at[i, "certificate_boxes"] = int(cr["boxes"])
+        stab_df.at[i, "certificate_wall_s"] = float(cr["wall_s"])
+    timings["certify"] = time.perf_counter() - t0
+
     t0 = time.perf_counter()
     mdf = _member_table(members)
     n_seeds = {s: (len(config.seeds) if s > 0 else 1) for s in config.noise_std_N}
@@ -429,6 +547,9 @@ def run_realistic(config: RealisticConfig, cache_dir=None, *, jobs: int | None =
         expected = (len(config.tau_m_s) * len(config.stiffness_N_per_m)
                     * sum(n_seeds.values()))
         sc = evaluate_members(mdf, st, sm, expected)
+        scr = evaluate_members(mdf, st, sm, expected, require_certificate=False)
+        sc["screened_worst_rms_force_N"] = scr["worst_rms_force_N"].to_numpy()
+        sc["screened_noise_gain"] = scr["noise_gain"].to_numpy()
         sc.insert(1, "sample_period_s", T)
         q = sc["qualified"].astype(bool)
         sc["pareto"] = False
@@ -439,9 +560,18 @@ def run_realistic(config: RealisticConfig, cache_dir=None, *, jobs: int | None =
         sc.loc[order, "rank"] = np.arange(1, len(order) + 1)
         sc["bandwidth_rad_s"] = sc["member_id"].map(bw)
         v = slice_verdict(sc, config.beat_rtol)
-        per_T.append((T, sc, v))
-    members_df = pd.concat([sc for _, sc, _ in per_T], ignore_index=True)
+        v_scr = slice_verdict(scr, config.beat_rtol)
+        per_T.append((T, sc, v, v_scr))
+    members_df = pd.concat([sc for _, sc, _, _ in per_T], ignore_index=True)
+    timings["evaluate"] = time.perf_counter() - t0
 
+    # half-step check: every run of the leaders (proven and screened) at dt/2
+    t0 = time.perf_counter()
+    step = _half_step_check(config, per_T, sims, runs, meta, params, opt_kw, store, salt,
+                            jobs, progress, scheduler)
+    timings["step_check"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
     sens = []
     for T in config.sample_period_s:
         for sigma in config.noise_std_N:
@@ -450,38 +580,123 @@ def run_realistic(config: RealisticConfig, cache_dir=None, *, jobs: int | None =
                              & (stab_df["stiffness_N_per_m"] == K)]
                 sm = sims[(sims["sample_period_s"] == T) & (sims["noise_std_N"] == sigma)
                           & (sims["stiffness_N_per_m"] == K)] if len(sims) else sims
-                sc = evaluate_members(mdf, st, sm, len(config.tau_m_s) * n_seeds[sigma])
-                v = slice_verdict(sc, config.beat_rtol)
-                sens.append(_sens_row(T, sigma, K, params, v))
+                n_exp = len(config.tau_m_s) * n_seeds[sigma]
+                v = slice_verdict(evaluate_members(mdf, st, sm, n_exp), config.beat_rtol)
+                vs = slice_verdict(evaluate_members(mdf, st, sm, n_exp,
+                                                    require_certificate=False),
+                                   config.beat_rtol)
+                row = _sens_row(T, sigma, K, params, v)
+                for stmt in STATEMENTS:
+                    row[f"{stmt}_screened"] = vs[stmt]
+                sens.append(row)
     sens_df = pd.DataFrame(sens)
     flips = verdict_flips(sens_df, ("sample_period_s", "noise_std_N", "stiffness_ratio"))
-    timings["evaluate"] = time.perf_counter() - t0
+    timings["evaluate"] += time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_start
 
+    done = stab_df[stab_df["certificate"].notna()]
+    walls = done["certificate_wall_s"].astype(float)
     summary = {
         "config": config.as_dict(), "source": config.source,
         "criterion": {
             "conditions": "true K_e (law nominal), sampled force controller with ZOH and "
                           f"a {config.delay_samples}-sample delay, {config.discretisation} "
                           "discretisation, sensor noise held per sample, drive limits",
-            "qualification": "frozen sampled loop Schur on the tau_m x K_e x kappa grid "
-                             "(float spectral radius < 1, a screen) and every run at T_s "
-                             "stable with contact kept",
+            "qualification": "screen: frozen sampled loop Schur on the tau_m x K_e x kappa "
+                             "grid (float spectral radius < 1; decides what is simulated); "
+                             "every run at T_s stable with contact kept; proof: at every "
+                             "K_e the sampled-data certificate (arb enclosure of the exact "
+                             "discretisation, discrete Lyapunov certificate per sub-box) "
+                             "certified over [tau_lo, tau_hi] x every configuration",
+            "verdict_basis": "verdict: designs with a proof; verdict_screened: designs "
+                             "passing the screen and the runs (no proof)",
             "rank_on": "worst-case RMS normal force error over the runs at T_s; noise gain "
                        "= worst-case RMS noise-caused prismatic drive command per N of sigma",
             "beat_rtol": config.beat_rtol},
         "per_sample_period": [
             {"sample_period_s": T, "verdict": _json_verdict(v),
+             "verdict_screened": _json_verdict(vs),
              "ranking": _ranking_records(sc), "n_members": int(len(sc)),
-             "n_qualified": int(sc["qualified"].sum())} for T, sc, v in per_T],
+             "n_screened": int(sc["screened"].sum()),
+             "n_qualified": int(sc["qualified"].sum()),
+             "screened_only": _screened_only(sc)} for T, sc, v, vs in per_T],
         "sensitivity": [_json_sens(r) for r in sens],
         "flips": flips.to_dict(orient="records"),
+        "certificates": {
+            "n": int(len(done)),
+            "certified": int((done["certificate"] == "certified").sum()),
+            "not_certified": int((done["certificate"] == "not_certified").sum()),
+            "unstable": int((done["certificate"] == "unstable").sum()),
+            "wall_s_total": float(walls.sum()) if len(done) else 0.0,
+            "wall_s_max": float(walls.max()) if len(done) else 0.0,
+            "wall_s_median": float(walls.median()) if len(done) else 0.0,
+            "max_boxes": config.certificate_max_boxes},
+        "step_check": step,
         "n_members": len(members), "n_designed": len(designed),
         "n_runs": int(len(sims)), "n_runs_max": config.n_runs,
         "timings_s": timings, "cache": {"hits": store.hits, "misses": store.misses},
         "files": {},
     }
     return RealisticRefutation(members_df, stab_df, sims, sens_df, flips, summary)
+
+
+def _half_step_check(config, per_T, sims, runs, meta, params, opt_kw, store, salt, jobs,
+                     progress, scheduler) -> dict:
+    """Re-run every run of the leaders at each T_s (the best PD, dynamic and H∞/H2 designs,
+    proven and screened) at half the integration step; relative changes of the results."""
+    half = dict(opt_kw, dt_s=opt_kw["dt_s"] / 2.0)
+    leaders = {}
+    for T, _, v, vs in per_T:
+        for verdict in (v, vs):
+            for k in ("best_pd", "best_dynamic", "best_hinf_h2"):
+                if verdict[k] is not None:
+                    leaders.setdefault((verdict[k]["member_id"], T), None)
+    idx = [j for j, mt in enumerate(meta) if (mt["member_id"], mt["sample_period_s"]) in leaders]
+    rows = _simulate_all([runs[j] for j in idx], params, half, store, salt, jobs, progress,
+                         "half step", scheduler=scheduler) if idx else []
+    half_df = pd.DataFrame([dict(meta[j], **_flat(r)) for j, r in zip(idx, rows)])
+    full_df = sims.iloc[idx].reset_index(drop=True) if idx else sims.iloc[:0]
+
+    def rel(a, b):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        return np.abs(a - b) / np.maximum(np.abs(b), 1e-9)
+
+    out = []
+    for (mid, T) in leaders:
+        sel = ((full_df["member_id"] == mid) & (full_df["sample_period_s"] == T)).to_numpy()
+        f, h = full_df[sel], half_df[sel]
+        sig = f["noise_std_N"].astype(float).to_numpy()
+        stable = bool(h["stable"].astype(bool).all() and not h["contact_lost"].astype(bool).any())
+        d_force = float(np.max(rel(f["rms_force_N"], h["rms_force_N"])))
+        d_noise = float(np.max(rel(f["rms_noise_drive_F_N"], h["rms_noise_drive_F_N"])))
+        w, wh = float(f["rms_force_N"].max()), float(h["rms_force_N"].max())
+        g = float(np.max(f["rms_noise_drive_F_N"].to_numpy(float) / sig))
+        gh = float(np.max(h["rms_noise_drive_F_N"].to_numpy(float) / sig))
+        out.append({"member_id": mid, "sample_period_s": T, "n_runs": int(sel.sum()),
+                    "dt_used_s": sorted({float(x) for x in f["dt_used_s"]}),
+                    "dt_used_half_s": sorted({float(x) for x in h["dt_used_s"]}),
+                    "stable_at_half_step": stable,
+                    "max_rel_change_rms_force": d_force,
+                    "max_rel_change_noise_drive": d_noise,
+                    "worst_rms_force_N": w, "worst_rms_force_N_half": wh,
+                    "noise_gain": g, "noise_gain_half": gh,
+                    "converged": bool(stable and max(d_force, d_noise) <= config.step_rtol)})
+    return {"dt_s": opt_kw["dt_s"], "dt_half_s": half["dt_s"], "rtol": config.step_rtol,
+            "n_runs": len(idx), "leaders": out,
+            "max_rel_change": max([max(r["max_rel_change_rms_force"],
+                                       r["max_rel_change_noise_drive"]) for r in out],
+                                  default=0.0),
+            "all_converged": all(r["converged"] for r in out)}
+
+
+def _screened_only(sc: pd.DataFrame) -> list:
+    """Designs passing the screen and the runs but without a proof, with the reason."""
+    g = sc[sc["screened"].astype(bool) & ~sc["qualified"].astype(bool)]
+    g = g.sort_values(["screened_worst_rms_force_N", "member_id"], kind="mergesort")
+    return [{"member_id": r["member_id"], "family": r["family"],
+             "certificate": r["certificate"], "reason": r["reason"],
+             "worst_rms_force_N": _num(r["screened_worst_rms_force_N"]),
+             "noise_gain": _num(r["screened_noise_gain"])} for _, r in g.iterrows()]
 
 
 def _flat(r: dict) -> dict:
@@ -547,5 +762,6 @@ def _ranking_records(sc: pd.DataFrame) -> list:
              "worst_rms_force_N": _num(r["worst_rms_force_N"]),
              "noise_gain": _num(r["noise_gain"]), "pareto": bool(r["pareto"]),
              "max_spectral_radius": _num(r["max_spectral_radius"]),
+             "certificate": r["certificate"],
              "bandwidth_rad_s": _num(r["bandwidth_rad_s"]),
              "saturated_samples": int(r["saturated_samples"])} for _, r in q.iterrows()]

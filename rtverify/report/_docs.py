@@ -678,15 +678,70 @@ def _best(b: dict | None) -> str:
 
 @fragment("realistic-verdicts", _REAL)
 def _realistic_verdicts(res: dict) -> str:
-    lines = ["| T_s (s) | qualified | best PD | best dynamic | best H∞/H2 | dynamic beats PD "
-             "| H∞/H2 beat PD |", "|---|---:|---|---|---|---|---|"]
+    lines = ["| T_s (s) | proven (screened) of designs | best PD | best dynamic | best H∞/H2 "
+             "| dynamic beats PD | H∞/H2 beat PD | on screened designs |",
+             "|---|---:|---|---|---|---|---|---|"]
     for blk in res["per_sample_period"]:
-        v = blk["verdict"]
-        lines.append(f"| {_period(blk['sample_period_s'])} | {blk['n_qualified']} of "
-                     f"{blk['n_members']} | {_best(v['best_pd'])} | {_best(v['best_dynamic'])} | "
-                     f"{_best(v['best_hinf_h2'])} | {_yes(v['dynamic_beats_pd'])} | "
-                     f"{_yes(v['hinf_h2_beats_pd'])} |")
+        v, vs = blk["verdict"], blk["verdict_screened"]
+        lines.append(f"| {_period(blk['sample_period_s'])} | {blk['n_qualified']} "
+                     f"({blk['n_screened']}) of {blk['n_members']} | {_best(v['best_pd'])} | "
+                     f"{_best(v['best_dynamic'])} | {_best(v['best_hinf_h2'])} | "
+                     f"{_yes(v['dynamic_beats_pd'])} | {_yes(v['hinf_h2_beats_pd'])} | "
+                     f"{_ans(vs['dynamic_beats_pd'])} / {_ans(vs['hinf_h2_beats_pd'])} |")
     return "\n" + "\n".join(lines) + "\n"
+
+
+@fragment("realistic-proof", _REAL)
+def _realistic_proof(res: dict) -> str:
+    c = res["certificates"]
+    why: dict = {}
+    for blk in res["per_sample_period"]:
+        for x in blk["screened_only"]:
+            r = x["reason"]
+            key = ("budget probe" if "budget probe" in r else
+                   "budget exhausted" if "budget exhausted" in r else
+                   "unstable" if x["certificate"] == "unstable" else "other")
+            why.setdefault(key, set()).add(x["member_id"])
+    lead = []
+    for blk in res["per_sample_period"]:
+        vs = blk["verdict_screened"]
+        ids = {vs[k]["member_id"] for k in ("best_pd", "best_dynamic", "best_hinf_h2")
+               if vs[k] is not None}
+        unproven = [x for x in blk["screened_only"] if x["member_id"] in ids]
+        lead.append(f"T_s = {_period(blk['sample_period_s'])} s: " + (
+            ", ".join(f"`{x['member_id']}` ({x['worst_rms_force_N']:.2f} N)" for x in unproven)
+            if unproven else "none"))
+    kinds = "; ".join(f"{k}: {len(v)} design(s)" for k, v in sorted(why.items())) or "none"
+    return (f"{c['n']} certificates (one per design, T_s and K_e whose screen and runs passed; "
+            f"each over τ_m ∈ [1/800, 1/200] s × every configuration of that surface, budget "
+            f"{c['max_boxes']} sub-boxes): {c['certified']} certified, {c['not_certified']} "
+            f"not certified, {c['unstable']} unstable (exact witness); {c['wall_s_total']:.0f} s "
+            f"of certificate time in all (median {c['wall_s_median']:.2f} s, largest "
+            f"{c['wall_s_max']:.1f} s per certificate). Designs passing the screen and the runs "
+            f"without a proof, by the certificate's reason — {kinds}. Leaders of the screened "
+            f"ranking without a proof: {'; '.join(lead)}")
+
+
+@fragment("realistic-step", _REAL)
+def _realistic_step(res: dict) -> str:
+    sc = res["step_check"]
+    bad = [x for x in sc["leaders"] if not x["converged"]]
+    worst = max(sc["leaders"], key=lambda x: max(x["max_rel_change_rms_force"],
+                                                 x["max_rel_change_noise_drive"]),
+                default=None)
+    txt = (f"every run of the {len(sc['leaders'])} leaders (best PD, dynamic and H∞/H2 design "
+           f"per T_s, proven and screened; {sc['n_runs']} runs) re-simulated at dt/2 = "
+           f"{sc['dt_half_s']:g} s: largest relative change "
+           f"{max((x['max_rel_change_rms_force'] for x in sc['leaders']), default=0):.2e} in "
+           f"the RMS force error and "
+           f"{max((x['max_rel_change_noise_drive'] for x in sc['leaders']), default=0):.2e} in "
+           f"the noise-caused drive command")
+    if worst is not None:
+        txt += f" (largest for `{worst['member_id']}` at T_s = {_period(worst['sample_period_s'])} s)"
+    txt += (f"; all within {sc['rtol']:g} and stable" if not bad else
+            f"; NOT within {sc['rtol']:g}: " + ", ".join(
+                f"`{x['member_id']}` at T_s = {_period(x['sample_period_s'])} s" for x in bad))
+    return txt
 
 
 def _ans(x) -> str:
@@ -766,12 +821,20 @@ def _realistic_headline(res: dict) -> str:
     no_dyn = sum(1 for r in rows if r["dynamic_beats_pd"] is False)
     no_hh = sum(1 for r in rows if r["hinf_h2_beats_pd"] is False)
     na_hh = sum(1 for r in rows if r["hinf_h2_beats_pd"] is None)
-    return (f"over all conditions of a sampling period, the best dynamic design's worst-case "
-            f"force error is lower than the best PD's by {', '.join(per_T)}; condition by "
-            f"condition the factor ranges {min(facs):.2f}–{max(facs):.2f}× (where both "
-            f"qualify). “Dynamic controllers beat PD” fails in {no_dyn} of {n} conditions, "
-            f"“H∞/H2 beat PD” fails in {no_hh} of {n} (no answer in {na_hh}), against "
-            "“refuted” for both in the idealised criterion above")
+    unproven = sum(1 for r in rows if r["hinf_h2_beats_pd"] is False
+                   and r.get("best_hinf_h2") is None)
+    scr = [r.get("hinf_h2_beats_pd_screened") for r in rows]
+    scr_no, scr_na = sum(1 for x in scr if x is False), sum(1 for x in scr if x is None)
+    dscr = sum(1 for r in rows if r.get("dynamic_beats_pd_screened") is False)
+    return (f"over all conditions of a sampling period, the best proven dynamic design's "
+            f"worst-case force error is lower than the best proven PD's by {', '.join(per_T)}; "
+            f"condition by condition the factor ranges {min(facs):.2f}–{max(facs):.2f}× "
+            f"(where both qualify). “Dynamic controllers beat PD” fails in {no_dyn} of {n} "
+            f"conditions, “H∞/H2 beat PD” fails in {no_hh} of {n} (no answer in {na_hh}; in "
+            f"{unproven} of them only because no H∞/H2 design has a proof), against "
+            "“refuted” for both in the idealised criterion above. On the screened designs "
+            f"(runs and float screen, no proof) they fail in {dscr} and {scr_no} of {n} "
+            f"conditions (no answer in {scr_na})")
 
 
 @fragment("realistic-run", _REAL_BENCH)

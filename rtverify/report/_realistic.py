@@ -138,7 +138,9 @@ def _ranking_table(summary: dict) -> str:
                "$K_e$, noise level and seed; noise gain = worst-case RMS prismatic drive "
                "command caused by the sensor noise per newton of its standard deviation; "
                "$\\bullet$ = on the Pareto front (error, noise gain); $\\rho_{\\max}$ the "
-               "largest spectral radius of the frozen sampled loop on the screening grid.")
+               "largest spectral radius of the frozen sampled loop on the screening grid "
+               "(a float diagnostic; every listed design's sampled loop is proved Schur "
+               "stable by the sampled-data certificate).")
     return latex_table(None, cols, caption=caption, label="tab:realistic", size="small",
                        groups=groups, fit_width=True, empty="no design qualified")
 
@@ -185,6 +187,36 @@ def _flip_sentences(result: RealisticRefutation) -> list[str]:
     return out
 
 
+def _proof_sentence(s: dict) -> str:
+    c = s.get("certificates")
+    if not c:
+        return ""
+    txt = (f"Of the {c['n']} certificates (design, $T_s$, $K_e$), {c['certified']} are "
+           f"certified, {c['not_certified']} not certified within the budget of "
+           f"{c['max_boxes']} sub-boxes and {c['unstable']} unstable.")
+    scr = []
+    for blk in s["per_sample_period"]:
+        vs = blk.get("verdict_screened") or {}
+        ids = {vs[k]["member_id"] for k in ("best_pd", "best_dynamic", "best_hinf_h2")
+               if vs.get(k)}
+        for x in blk.get("screened_only", []):
+            if x["member_id"] in ids:
+                scr.append(f"{_label(x['member_id'].split('[', 1)[0])} "
+                           f"({member_params_tex(x['member_id'])}) at "
+                           f"$T_s={_period(blk['sample_period_s'])}$\\,s")
+    if scr:
+        txt += (" Without a proof, and therefore left out of the ranking and the verdicts, "
+                "although they lead the screened ranking of their group: " + "; ".join(scr)
+                + ".")
+    st = s.get("step_check")
+    if st and st.get("leaders"):
+        txt += (f" Every run of the leaders repeated at half the integration step changes the "
+                f"RMS force error by at most {_num(100 * max(x['max_rel_change_rms_force'] for x in st['leaders']))}\\,\\% "
+                f"and the noise-caused drive command by at most "
+                f"{_num(100 * max(x['max_rel_change_noise_drive'] for x in st['leaders']))}\\,\\%.")
+    return txt
+
+
 def realistic_section(result: RealisticRefutation, source: str | None = None) -> str:
     """The realistic scenario's section (``\\input``-able), from the computed numbers."""
     s = result.summary
@@ -209,10 +241,13 @@ def realistic_section(result: RealisticRefutation, source: str | None = None) ->
              f"$\\sigma \\in \\{{{sig}\\}}$\\,N held per sample (seeds "
              f"{', '.join(str(x) for x in c['seeds'])})"
              + (f"; drive limits {lim[0]:g}\\,N and {lim[1]:g}\\,N\\,m" if lim else "")
-             + ". A design qualifies at $T_s$ when its frozen sampled loop is Schur on the "
-             "$\\tau_m\\times K_e\\times\\kappa'$ screening grid (floating-point spectral "
-             "radius, a screen rather than a proof) and every run at $T_s$ is stable with "
-             "contact kept. The candidates were re-tuned for these conditions through their "
+             + ". A design qualifies at $T_s$ when every run at $T_s$ is stable with contact "
+             "kept and, at every $K_e$, its sampled-data loop is proved Schur stable over "
+             "$\\tau_m\\in[1/800, 1/200]$\\,s and every configuration (ball-arithmetic "
+             "enclosure of the exact discretisation and a discrete Lyapunov certificate per "
+             "sub-box); a floating-point spectral-radius screen on a "
+             "$\\tau_m\\times K_e\\times\\kappa'$ grid only decides what is simulated. "
+             + _proof_sentence(s) + " The candidates were re-tuned for these conditions through their "
              "gain knobs, the PD baseline included "
              "(Table~\\ref{tab:realistic}, Fig.~\\ref{fig:realistic-pareto}).", ""]
     for blk in s["per_sample_period"]:

@@ -151,7 +151,8 @@ def test_evaluate_members_qualification_and_scores():
                          sigma == 2.0, "rms_force_N": f, "noise_std_N": sigma,
                          "rms_noise_drive_F_N": noise, "saturated_F": 1, "saturated_M": 0})
     runs = pd.DataFrame(runs[:-1])          # d is missing one run
-    e = evaluate_members(members, stab, runs, expected_runs=2).set_index("member_id")
+    e = evaluate_members(members, stab, runs, expected_runs=2,
+                         require_certificate=False).set_index("member_id")
     assert e.loc["a", "qualified"] and e.loc["a", "worst_rms_force_N"] == 3.0
     assert e.loc["a", "noise_gain"] == 8.0      # max(4/0.5, 10/2)
     assert e.loc["a", "saturated_samples"] == 2
@@ -208,7 +209,8 @@ grid = { omega0_rad_s = [100.0] }
 def test_small_run_is_consistent_cached_and_matches_direct_simulation(tmp_path):
     from rtverify.certify import discretise_controller, sampled_loop_matrix
     from rtverify.model import StudyParams
-    from rtverify.refute._realistic import member_conditions
+    from rtverify.certify import kappa_range_at_stiffness
+    from rtverify.refute._realistic import member_conditions, prewarp_rad_s
     from rtverify.refute.candidates import closed_loop_bandwidth, design_pd_paper
     from rtverify.simulate import Scenario, SimulationOptions, simulate
 
@@ -233,7 +235,6 @@ def test_small_run_is_consistent_cached_and_matches_direct_simulation(tmp_path):
                  SimulationOptions(**cfg.simulation))
     assert float(d.rms_force_N[0]) == row["rms_force_N"]
     assert float(d.rms_noise_drive_command[0, 0]) == row["rms_noise_drive_F_N"]
-    from rtverify.certify import kappa_range_at_stiffness
     T, K = row["sample_period_s"], row["stiffness_N_per_m"]
     kd = discretise_controller(c, T, "tustin", cond.prewarp_rad_s)
     k0, k1 = kappa_range_at_stiffness(K)
@@ -253,6 +254,53 @@ def test_small_run_is_consistent_cached_and_matches_direct_simulation(tmp_path):
     assert len(r.sensitivity) == 2 * 1 * 2
     assert r.flips.equals(verdict_flips(r.sensitivity, ("sample_period_s", "noise_std_N",
                                                         "stiffness_ratio")))
+    # proof: a certificate for every simulated slice whose runs all passed, none elsewhere;
+    # qualified = screened and certified at every K_e of T_s
+    st = r.stability
+    for _, srow in st.iterrows():
+        runs = r.simulations[(r.simulations["member_id"] == srow["member_id"])
+                             & (r.simulations["sample_period_s"] == srow["sample_period_s"])
+                             & (r.simulations["stiffness_N_per_m"] == srow["stiffness_N_per_m"])]
+        passed = len(runs) > 0 and runs["stable"].all() and not runs["contact_lost"].any()
+        assert (srow["certificate"] is not None) == bool(passed)
+    for _, mrow in m.iterrows():
+        certs = st[(st["member_id"] == mrow["member_id"])
+                   & (st["sample_period_s"] == mrow["sample_period_s"])]["certificate"]
+        assert mrow["qualified"] == (mrow["screened"] and (certs == "certified").all())
+        if mrow["screened"] and not mrow["qualified"]:
+            assert "sampled-data certificate" in mrow["reason"]
+    assert r.summary["certificates"]["n"] == int(st["certificate"].notna().sum()) > 0
+    # a certified (member, T_s, K_e) agrees with the float spectral radius inside its box
+    cm = {"pd[delta_rad_s=30000,omega0_rad_s=100]": design_pd_paper(100.0, 3.0e4),
+          "pd[delta_rad_s=30000,omega0_rad_s=200]": design_pd_paper(200.0, 3.0e4)}
+    cst = st[(st["certificate"] == "certified") & st["member_id"].isin(list(cm))].iloc[0]
+    cc = cm[cst["member_id"]]
+    kd = discretise_controller(cc, cst["sample_period_s"], "tustin", prewarp_rad_s(
+        cfg, closed_loop_bandwidth(cc), cst["sample_period_s"]))
+    k0, k1 = kappa_range_at_stiffness(cst["stiffness_N_per_m"])
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        M = sampled_loop_matrix(kd, rng.uniform(0.00125, 0.005), rng.uniform(k0, k1),
+                                stiffness_ratio=cst["stiffness_N_per_m"] / 1e6,
+                                delay_samples=1)
+        assert max(abs(np.linalg.eigvals(M))) < 1
+    # half-step check: each leader's runs re-simulated at dt/2, recomputed directly here
+    sc = r.summary["step_check"]
+    assert sc["dt_half_s"] == cfg.simulation["dt_s"] / 2 and sc["leaders"]
+    lead = next(x for x in sc["leaders"] if x["member_id"] in cm)
+    lr = r.simulations[(r.simulations["member_id"] == lead["member_id"])
+                       & (r.simulations["sample_period_s"] == lead["sample_period_s"])]
+    assert lead["n_runs"] == len(lr) and lead["worst_rms_force_N"] == lr["rms_force_N"].max()
+    x = lr.iloc[0]
+    cc = cm[lead["member_id"]]
+    cond = member_conditions(cfg, closed_loop_bandwidth(cc), x["sample_period_s"],
+                             x["stiffness_N_per_m"], x["noise_std_N"], int(x["seed"]))
+    hh = simulate([Scenario(cc, x["tau_m_s"], conditions=cond)], StudyParams(),
+                  SimulationOptions(**dict(cfg.simulation, dt_s=cfg.simulation["dt_s"] / 2)))
+    assert float(hh.dt_used_s[0]) < float(x["dt_used_s"])
+    assert lead["worst_rms_force_N_half"] >= float(hh.rms_force_N[0])
+    assert abs(float(hh.rms_force_N[0]) - x["rms_force_N"]) <= \
+        lead["max_rel_change_rms_force"] * x["rms_force_N"] * (1 + 1e-9)
     # resumable: a second run reads everything from the cache
     r2 = run_realistic(cfg, tmp_path, jobs=1, progress=False)
     assert r2.summary["cache"]["misses"] == 0
@@ -300,3 +348,38 @@ def test_dask_scheduler_gives_the_same_rows_as_local_workers():
         remote = run_realistic(cfg, None, scheduler=cluster.scheduler_address, progress=False)
     pd.testing.assert_frame_equal(local.simulations, remote.simulations, check_exact=True)
     pd.testing.assert_frame_equal(local.members, remote.members, check_exact=True)
+
+
+def test_committed_realistic_results_are_from_this_configuration_and_carry_a_code_version():
+    """paper/realistic/ was computed from the shipped configuration; its code version is
+    checked against the current code by tests/test_docs_fragments.py (stale_results_files)."""
+    import json
+
+    from rtverify.pipeline._refute import REALISTIC_MODULES
+    from rtverify.report._docs import FRAGMENTS, stale_results_files
+
+    path = ROOT / "paper" / "realistic" / "realistic_summary.json"
+    raw = json.loads(path.read_text())
+    cfg = load_realistic_config(CONFIG)
+    assert json.loads(json.dumps(cfg.as_dict())) == raw["config"]
+    assert raw["modules"] == list(REALISTIC_MODULES) and len(raw["code_version"]) == 64
+    assert any(f.data == "paper/realistic/realistic_summary.json" for f in FRAGMENTS.values())
+    # every certified label of the committed results comes with a certificate row
+    st = pd.read_csv(ROOT / "paper" / "realistic" / "realistic_stability.csv")
+    mem = pd.read_csv(ROOT / "paper" / "realistic" / "realistic_members.csv")
+    for _, q in mem[mem["qualified"]].iterrows():
+        c = st[(st["member_id"] == q["member_id"])
+               & (st["sample_period_s"] == q["sample_period_s"])]["certificate"]
+        assert len(c) == len(cfg.stiffness_N_per_m) and (c == "certified").all()
+    # the stale check sees an altered code version
+    import shutil
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        for f in {f.data for f in FRAGMENTS.values() if f.data is not None}:
+            (d / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(ROOT / f, d / f)
+        raw["code_version"] = "0" * 64
+        (d / "paper" / "realistic" / "realistic_summary.json").write_text(json.dumps(raw))
+        stale = stale_results_files(d)
+        assert any("realistic_summary.json" in s for s in stale)
