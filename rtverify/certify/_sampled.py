@@ -433,7 +433,7 @@ def sampled_certificate(controller, tau_interval_s: tuple[float, float],
                         nominal_stiffness_N_per_m: float | None = None,
                         params: StudyParams | None = None,
                         lag_on_force_compensation: bool = True, max_boxes: int = 400,
-                        common: bool = True, probe: bool = True, vertex_sdp: bool = True,
+                        common: bool = True, probe: bool = False, vertex_sdp: bool = True,
                         _survey_only: bool = False) -> SampledCertificate:
     """Prove the sampled-data loop Schur stable over τ_m × configurations, or find a witness.
 

@@ -327,7 +327,8 @@ def _sampled_cert_worker(item, params):
     """Worker: the sampled-data certificate of one (design, T_s, K_e) as a row.
 
     Without the vertex-SDP fallback (each failed sub-box would cost a Clarabel solve): a
-    sub-box test then takes milliseconds, so a larger sub-box budget is cheaper.
+    sub-box test then takes milliseconds, so a larger sub-box budget is cheaper; with the
+    budget probe (designs whose centre box of 1/max_boxes is not certified stop at once).
     """
     from rtverify.certify import sampled_certificate
 
@@ -335,7 +336,7 @@ def _sampled_cert_worker(item, params):
     r = sampled_certificate(_fc_from_row(ctrl), (tau_lo, tau_hi), T, delay_samples=d,
                             discretisation=disc, prewarp_rad_s=wp,
                             stiffness_range_N_per_m=(K, K), params=params, common=False,
-                            max_boxes=max_boxes, vertex_sdp=False)
+                            max_boxes=max_boxes, vertex_sdp=False, probe=True)
     return {"status": r.status, "reason": r.reason, "boxes": int(r.boxes),
             "wall_s": float(r.wall_s), "witness": r.witness}
 
@@ -352,7 +353,7 @@ def _certificates(todo, config, params, store, salt, jobs, scheduler, progress):
             "ctrl": controller_key(c), "T": _f(T), "K": _f(K), "tau": [_f(t) for t in tau],
             "d": config.delay_samples, "disc": config.discretisation,
             "wp": None if wp is None else _f(wp), "max_boxes": config.certificate_max_boxes,
-            "vertex_sdp": False,
+            "vertex_sdp": False, "probe": True,
             "params": repr(params)}, salt)
         row = store.get(key)
         if row is not None:

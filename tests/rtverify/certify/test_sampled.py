@@ -221,7 +221,7 @@ def test_budget_probe_stops_early_without_a_stability_claim():
 
     h2 = design_h2_lag_cover(200.0)
     args = dict(delay_samples=1, prewarp_rad_s=1000.0, stiffness_range_N_per_m=(1e6, 1e6),
-                common=False)
+                common=False, probe=True)
     c = sampled_certificate(h2, (1 / 800, 1 / 200), 2.5e-4, **args)
     assert c.status == "not_certified" and c.witness is None
     assert c.reason.startswith("budget probe") and c.boxes == 0
