@@ -13,7 +13,9 @@ configurations, rate-bounded):
 ``now``
     the same, with the centre loop's real modal basis tried by Clarabel before the
     multiprecision step (route ``modal+clarabel``) and the smaller multiprecision SDP with P
-    independent of the configuration before the full one (``common_kappa+sdpa_gmp``).
+    independent of the configuration before the full one (``common_kappa+sdpa_gmp``), whose
+    solution preconditions the congruence re-solve of the full problem
+    (``common_kappa+congruence+…``; the full multiprecision SDP is then skipped).
 
 Every certificate counts only after the exact re-check, in both routes. CPU seconds are those
 of this process (SDPA and Clarabel run in it).
@@ -51,7 +53,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Earlier measurements of the refutation's cold run (s), quoted next to this run's.
 EARLIER_REFUTE_COLD_S = {"2 idle cores, previous release": 237.0,
                          "2 cores at load up to 14, previous release (CPU of the "
-                         "certificates 1660 s)": 975.1}
+                         "certificates 1660 s)": 975.1,
+                         "2 cores at load 2, before the per-member designs and the "
+                         "congruence of the common-kappa solution (434 s CPU)": 280.9}
 #: The cold-run target (s, 2 idle cores) the run is compared with.
 TARGET_COLD_S = 120.0
 #: Result tables of the committed refutation run.
