@@ -123,10 +123,13 @@ def _seeds(v):
     return tuple(v)
 
 
-def _delay(v):
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        _fail("an integer >= 0", v)
-    return v
+def _int_at_least(lo: int):
+    """A validator of an integer (not a bool) >= ``lo``."""
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            _fail(f"an integer >= {lo}", v)
+        return v
+    return check
 
 
 def _discretisation(v):
@@ -172,16 +175,6 @@ def _noise_axis(v):
     return tuple(out)
 
 
-def _kappa_points(v):
-    if isinstance(v, bool) or not isinstance(v, int) or v < 2:
-        _fail("an integer >= 2", v)
-    return v
-
-
-def _max_boxes(v):
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        _fail("an integer >= 1", v)
-    return v
 
 
 def _step_rtol(v):
@@ -207,7 +200,7 @@ class _ConditionsTable(_Table):
     tau_m_s: _Axis = (1.0 / 800.0, 1.0 / 200.0)
     stiffness_N_per_m: _Axis = (1.0e6,)
     sample_period_s: _Axis
-    delay_samples: Annotated[int, BeforeValidator(_delay)] = 1
+    delay_samples: Annotated[int, BeforeValidator(_int_at_least(0))] = 1
     discretisation: Annotated[str, BeforeValidator(_discretisation)] = "tustin"
     prewarp: Annotated[object, BeforeValidator(_prewarp)] = "bandwidth"
     prewarp_cap: Annotated[float, BeforeValidator(_cap)] = 0.5
@@ -230,8 +223,8 @@ class _ConditionsTable(_Table):
 
 class _CriterionTable(_Table):
     beat_rtol: Annotated[float, BeforeValidator(_beat)] = 0.05
-    kappa_points: Annotated[int, BeforeValidator(_kappa_points)] = 5
-    certificate_max_boxes: Annotated[int, BeforeValidator(_max_boxes)] = 400
+    kappa_points: Annotated[int, BeforeValidator(_int_at_least(2))] = 5
+    certificate_max_boxes: Annotated[int, BeforeValidator(_int_at_least(1))] = 400
     step_rtol: Annotated[float, BeforeValidator(_step_rtol)] = 0.02
 
 
